@@ -1,0 +1,56 @@
+"""Seeded PI² runs learn the 1-DOF tasks within a stated budget, deterministically."""
+
+import pytest
+import torch
+
+from torchpi2 import PI2, Reach, ViaPoint
+
+
+def run(task, updates, seed=0, runs=5):
+    gen = torch.Generator().manual_seed(seed)
+    theta = task.initial_theta() + 0.1 * torch.randn(
+        runs, *task.dmp.y0.shape, task.dmp.n_basis, generator=gen, dtype=torch.float64
+    )
+    learner = PI2(
+        task.dmp,
+        theta,
+        rollouts=15,
+        noise_std=task.default_noise,
+        control_weight=task.control_weight,
+    )
+    return learner, learner.learn(task, updates, gen)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_pi2_cuts_viapoint_cost_100x_in_40_updates(seed):
+    # Budget: 40 updates × 15 roll-outs = 600 roll-outs; measured ≥ 2.8e4× on seeds 0-2.
+    _, costs = run(ViaPoint(), 40, seed)
+    assert costs[0].min() > 1.5e7  # the initial minimum-jerk movement misses G by about 0.43
+    assert bool((costs[-1] < costs[0] / 100).all())
+
+
+def test_pi2_cuts_reaching_cost_50x_in_60_updates():
+    # Budget: 60 updates × 15 roll-outs; measured ≥ 118× on seeds 0-2 (5.75e6 → about 4e4).
+    _, costs = run(Reach(), 60)
+    assert bool((costs[-1] < costs[0] / 50).all())
+
+
+def test_pi2_viapoint_passes_through_the_via_point():
+    task = ViaPoint()
+    learner, _ = run(task, 40, runs=2)
+    y = task.rollout(learner.theta[:, None]).position[:, task.via_index, 0]
+    assert bool(((y - 0.25).abs() < 5e-3).all())  # measured 1.3 and 2.3 mm
+
+
+def test_same_seed_gives_bit_identical_theta():
+    a, _ = run(ViaPoint(), 5, seed=7)
+    b, _ = run(ViaPoint(), 5, seed=7)
+    c, _ = run(ViaPoint(), 5, seed=8)
+    assert torch.equal(a.theta, b.theta)
+    assert not torch.equal(a.theta, c.theta)
+
+
+def test_runs_in_a_batch_are_independent_searches():
+    _, costs = run(ViaPoint(), 3, runs=3)
+    assert costs.shape == (4, 3)
+    assert len(set(costs[-1].tolist())) == 3

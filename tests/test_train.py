@@ -1,0 +1,165 @@
+"""train.py and torchpi2.training: outputs, checkpoints, resume, and errors on bad input."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+from torchpi2.logging import MemoryLogger
+from torchpi2.training import TrainConfig, TrainingError, train
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def cli(*args, cwd=ROOT):
+    return subprocess.run(
+        [sys.executable, str(ROOT / "train.py"), *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
+
+
+def test_cli_smoke_run_writes_tensorboard_and_summary(tmp_path):
+    out = cli(
+        "--task",
+        "reach",
+        "--updates",
+        "6",
+        "--runs",
+        "2",
+        "--logdir",
+        str(tmp_path),
+        "--plot-every",
+        "3",
+        "--no-progress",
+    )
+    assert out.returncode == 0, out.stderr
+    assert "pi2 on reach: cost" in out.stdout
+    (run_dir,) = tmp_path.iterdir()
+    assert run_dir.name.startswith("reach__pi2__0__")
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert len(summary["costs"]) == 7 and summary["rollouts"] == [15 * i for i in range(7)]
+    assert summary["final_cost"] < summary["initial_cost"]
+    assert summary["wall_time_s"] > 0
+    events = EventAccumulator(str(run_dir), size_guidance={"images": 0})
+    events.Reload()
+    tags = events.Tags()
+    noiseless = events.Scalars("charts/noiseless_cost")
+    assert [e.step for e in noiseless] == [1, 2, 3, 4, 5, 6]
+    assert noiseless[-1].value == pytest.approx(summary["final_cost"], rel=1e-5)
+    for tag in (
+        "charts/rollout_cost_mean",
+        "charts/rollout_cost_min",
+        "charts/rollout_cost_max",
+        "charts/noise_std",
+        "time/rollouts_per_s",
+    ):
+        assert tag in tags["scalars"]
+    assert [e.step for e in events.Images("trajectories")] == [0, 3, 6]
+    assert "hyperparameters/text_summary" in tags["tensors"]
+
+
+def test_default_run_is_pi2_on_viapoint(tmp_path):
+    result = train(TrainConfig(logdir=str(tmp_path), progress=False, updates=3))
+    assert (result["task"], result["learner"]) == ("viapoint", "pi2")
+    assert result["config"]["noise"] == 20.0 and result["config"]["rollouts"] == 15
+
+
+def test_resume_equals_uninterrupted(tmp_path):
+    base = dict(task="viapoint", runs=2, seed=4, reuse=3, logdir=str(tmp_path), progress=False)
+    full = train(TrainConfig(updates=8, save=str(tmp_path / "full.pt"), **base))
+    train(TrainConfig(updates=3, save=str(tmp_path / "part.pt"), **base))
+    resumed = train(
+        TrainConfig(updates=8, resume=str(tmp_path / "part.pt"), save=str(tmp_path / "part.pt"))
+    )
+    a = torch.load(tmp_path / "full.pt", weights_only=False)["learner"]["theta"]
+    b = torch.load(tmp_path / "part.pt", weights_only=False)["learner"]["theta"]
+    assert torch.equal(a, b)
+    assert resumed["costs"] == full["costs"] and resumed["rollouts"] == full["rollouts"]
+
+
+class InterruptAt(MemoryLogger):
+    def __init__(self, step):
+        super().__init__()
+        self.step = step
+
+    def log_scalars(self, scalars, step):
+        super().log_scalars(scalars, step)
+        if step == self.step:
+            raise KeyboardInterrupt
+
+
+def test_interrupted_run_resumes_to_the_same_theta(tmp_path):
+    base = dict(task="reach", seed=2, logdir=str(tmp_path), progress=False)
+    train(TrainConfig(updates=6, save=str(tmp_path / "full.pt"), **base))
+    with pytest.raises(KeyboardInterrupt):
+        train(TrainConfig(updates=6, save=str(tmp_path / "cut.pt"), **base), logger=InterruptAt(2))
+    assert torch.load(tmp_path / "cut.pt", weights_only=False)["learner"]["updates"] == 2
+    train(TrainConfig(updates=6, resume=str(tmp_path / "cut.pt"), save=str(tmp_path / "cut.pt")))
+    a = torch.load(tmp_path / "full.pt", weights_only=False)["learner"]["theta"]
+    b = torch.load(tmp_path / "cut.pt", weights_only=False)["learner"]["theta"]
+    assert torch.equal(a, b)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--task", "bogus"], "invalid choice: 'bogus' (choose from reach, viapoint)"),
+        (["--learner", "sgd"], "invalid choice: 'sgd'"),
+        (["--noise", "0"], "--noise: must be a positive number, got 0"),
+        (["--noise", "-3"], "--noise: must be a positive number"),
+        (["--rollouts", "1"], "--rollouts must be at least 2, got 1"),
+        (["--updates", "0"], "--updates: must be a positive integer, got 0"),
+        (["--device", "cuda:7"], "CUDA is not available"),
+        (["--resume", "missing.pt"], "checkpoint 'missing.pt' not found"),
+    ],
+)
+def test_bad_flags_give_one_clear_error(tmp_path, args, message):
+    out = cli(*args, "--logdir", str(tmp_path), "--no-progress", cwd=tmp_path)
+    assert out.returncode != 0
+    assert message in out.stderr.replace("'reach', 'viapoint'", "reach, viapoint")
+    assert "Traceback" not in out.stderr
+    assert len(out.stderr.strip().splitlines()) <= 3
+
+
+def test_unreadable_checkpoint(tmp_path):
+    bad = tmp_path / "bad.pt"
+    bad.write_text("not a checkpoint")
+    with pytest.raises(TrainingError, match="not readable"):
+        train(TrainConfig(resume=str(bad), progress=False))
+
+
+def test_nan_cost_stops_with_checkpoint_of_last_good_theta(tmp_path, monkeypatch):
+    from torchpi2.tasks.point import ViaPoint
+
+    calls = {"n": 0}
+    original = ViaPoint.cost
+
+    def cost(self, rollout):
+        q = original(self, rollout)
+        if q.shape[-2] > 1:  # an exploration batch, not the noiseless evaluation
+            calls["n"] += 1
+            if calls["n"] == 3:
+                q = q.clone()
+                q[0, 2, 5] = float("nan")
+        return q
+
+    monkeypatch.setattr(ViaPoint, "cost", cost)
+    with pytest.raises(
+        TrainingError, match=r"update 3 failed: cost of roll-out 2 \(run 0\) is nan at time step 5"
+    ):
+        train(
+            TrainConfig(
+                updates=5, save=str(tmp_path / "ck.pt"), logdir=str(tmp_path), progress=False
+            )
+        )
+    state = torch.load(tmp_path / "ck.pt", weights_only=False)
+    assert state["learner"]["updates"] == 2
+    (run_dir,) = [p for p in tmp_path.iterdir() if p.is_dir()]
+    assert len(json.loads((run_dir / "summary.json").read_text())["costs"]) == 3

@@ -1,0 +1,67 @@
+"""Exploration noise on DMP shape parameters.
+
+Two modes:
+
+- ``"active"`` (the paper's, Section 5 footnote 10): at every time step only the most active
+  basis function of each DOF is perturbed; the noise is drawn anew when that index changes and held
+  while it stays the most active one.
+- ``"constant"``: every basis function is perturbed, with one draw held for the whole roll-out.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+from torchpi2.dmp import DMP, phase_segments
+
+MODES = ("active", "constant")
+
+
+class NoiseSampler:
+    """Draws ε ``[..., K, T, d, p]`` for one DMP set.
+
+    Args:
+        dmp: the DMP set whose time steps and basis functions are explored.
+        mode: ``"active"`` or ``"constant"`` (see module docstring).
+    """
+
+    def __init__(self, dmp: DMP, mode: str = "active") -> None:
+        if mode not in MODES:
+            raise ValueError(f"unknown exploration mode {mode!r}; choose from {', '.join(MODES)}")
+        self.mode = mode
+        self.n_steps, self.dof, self.n_basis = dmp.n_steps, dmp.dof, dmp.n_basis
+        active = dmp.most_active()
+        if mode == "active":
+            self.segment = phase_segments(active)  # [T] draw index of each step
+            self.mask = torch.nn.functional.one_hot(active, dmp.n_basis).to(dmp.dtype)  # [T, p]
+        else:
+            self.segment = torch.zeros(dmp.n_steps, dtype=torch.long, device=dmp.device)
+            self.mask = torch.ones(dmp.n_steps, dmp.n_basis, dtype=dmp.dtype, device=dmp.device)
+        self.n_draws = int(self.segment[-1]) + 1
+        first = torch.ones(dmp.n_steps, dtype=torch.bool, device=dmp.device)
+        first[1:] = self.segment[1:] != self.segment[:-1]
+        self.draw_steps = first
+        """``[T]`` True at the step where each held draw starts (for likelihoods of held noise)."""
+        self.dtype, self.device = dmp.dtype, dmp.device
+
+    def sample(self, batch: tuple[int, ...], std: Tensor, generator: torch.Generator) -> Tensor:
+        """Draw exploration noise.
+
+        Args:
+            batch: leading shape, e.g. ``(R, K)`` for R runs of K roll-outs.
+            std: ``[d]`` (or broadcastable) standard deviation per DOF, in θ units.
+            generator: source of randomness (on the DMP's device).
+
+        Returns:
+            ``[*batch, T, d, p]`` noise ε, zero outside the explored basis functions.
+        """
+        width = self.n_basis if self.mode == "constant" else 1
+        draws = torch.randn(
+            (*batch, self.n_draws, self.dof, width),
+            generator=generator,
+            dtype=self.dtype,
+            device=self.device,
+        )
+        draws = draws * std.reshape(-1, 1)
+        return draws[..., self.segment, :, :] * self.mask[:, None, :]

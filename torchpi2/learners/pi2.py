@@ -1,0 +1,70 @@
+"""Policy Improvement with Path Integrals, PI² (Table 2 of Theodorou, Buchli & Schaal 2010)."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import torch
+from torch import Tensor
+
+from torchpi2.learners.base import Learner, cost_to_go, projection_coefficients
+
+H = 10.0
+"""Sensitivity of the exponentiated cost, the paper's h (used in all its evaluations)."""
+
+
+def path_integral_weights(cost_to_go: Tensor, h: float = H) -> Tensor:
+    """Probability of each roll-out per time step (eq. 35 with the min/max normalisation).
+
+    P_k,i = exp(-h (S_k,i - min_k S_i) / (max_k S_i - min_k S_i)), normalised over the roll-outs;
+    uniform where all roll-outs have the same cost-to-go.
+
+    Args:
+        cost_to_go: ``[..., K, T]`` S(τ_i,k).
+        h: sensitivity.
+
+    Returns:
+        ``[..., K, T]`` weights that sum to one over ``K``.
+    """
+    low = cost_to_go.min(-2, keepdim=True).values
+    span = cost_to_go.max(-2, keepdim=True).values - low
+    scaled = (cost_to_go - low) / torch.where(span > 0, span, torch.ones_like(span))
+    return torch.softmax(-h * scaled, dim=-2)
+
+
+def time_average(delta: Tensor, kernels: Tensor) -> Tensor:
+    """[δθ]_j = Σ_i (N - i) w_j,i [δθ_i]_j / Σ_i (N - i) w_j,i (eq. 38).
+
+    Args:
+        delta: ``[..., T, d, p]`` per-time-step updates δθ_ti.
+        kernels: ``[T, p]`` kernel activations w_j(x_ti).
+
+    Returns:
+        ``[..., d, p]``.
+    """
+    n = kernels.shape[0]
+    remaining = torch.arange(n, 0, -1, dtype=kernels.dtype, device=kernels.device)  # N - i
+    weight = remaining[:, None] * kernels  # [T, p]
+    return torch.einsum("tp,...tdp->...dp", weight, delta) / weight.sum(0)
+
+
+class PI2(Learner):
+    """PI² exactly as in Table 2, with optional roll-out reuse (Section 5.4).
+
+    Per update, for every time step i: the cost-to-go of each roll-out
+    S_i = Σ_{j≥i} q_j + ½ Σ_{j≥i} (θ + M_j ε_j)ᵀ R (θ + M_j ε_j) (φ is in q on the last step),
+    its probability P from :func:`path_integral_weights`, and δθ_i = Σ_k P_k M_i ε_i,k; then the
+    time average of eq. 38 gives δθ and θ ← θ + δθ. No learning rate; ``h`` is fixed at 10.
+    """
+
+    name: ClassVar[str] = "pi2"
+
+    def _delta(self, noise: Tensor, costs: Tensor) -> tuple[Tensor, dict[str, float]]:
+        basis = self.dmp.basis
+        S = cost_to_go(self.step_costs(noise, costs, projected=True))  # [R, K, T]
+        P = path_integral_weights(S, H)
+        # δθ_t = Σ_k P_k M_t ε_t,k = g_t Σ_k P_k c_t,k, with M_t ε = c g (projection_coefficients).
+        weighted = (P[..., None] * projection_coefficients(noise, basis)).sum(1)  # [R, T, d]
+        per_step = weighted[..., None] * basis[:, None, :]  # [R, T, d, p]
+        entropy = -(P * P.clamp_min(1e-300).log()).sum(1).mean()
+        return time_average(per_step, self.dmp.kernels), {"learner/weight_entropy": float(entropy)}

@@ -1,0 +1,135 @@
+"""Metric sinks: TensorBoard, in-memory (for tests and scripts), and a fan-out to several.
+
+A sink is anything with ``log_scalars(scalars, step)``; the richer :class:`Logger` interface adds
+figures, images, text and the hyper-parameters. Tags are grouped as in CleanRL: ``charts/...``
+(costs, exploration), ``time/...`` (throughput), ``learner/...`` (learner-specific values).
+This module imports nothing else from torchpi2.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+
+class Logger(Protocol):
+    """What the training loop writes to."""
+
+    def log_scalars(self, scalars: dict[str, float], step: int) -> None: ...
+    def log_figure(self, tag: str, figure: Any, step: int) -> None: ...
+    def log_image(self, tag: str, image: np.ndarray, step: int) -> None: ...
+    def log_text(self, tag: str, text: str, step: int = 0) -> None: ...
+    def log_hparams(self, hparams: dict[str, Any], metrics: dict[str, float]) -> None: ...
+    def close(self) -> None: ...
+
+
+class MemoryLogger:
+    """Keeps everything in lists: ``scalars[tag] = [(step, value), ...]``."""
+
+    def __init__(self) -> None:
+        self.scalars: dict[str, list[tuple[int, float]]] = defaultdict(list)
+        self.figures: dict[str, list[int]] = defaultdict(list)
+        self.texts: dict[str, str] = {}
+        self.hparams: dict[str, Any] = {}
+
+    def log_scalars(self, scalars: dict[str, float], step: int) -> None:
+        for tag, value in scalars.items():
+            self.scalars[tag].append((step, float(value)))
+
+    def log_figure(self, tag: str, figure: Any, step: int) -> None:
+        self.figures[tag].append(step)
+        _close(figure)
+
+    def log_image(self, tag: str, image: np.ndarray, step: int) -> None:
+        self.figures[tag].append(step)
+
+    def log_text(self, tag: str, text: str, step: int = 0) -> None:
+        self.texts[tag] = text
+
+    def log_hparams(self, hparams: dict[str, Any], metrics: dict[str, float]) -> None:
+        self.hparams = {**hparams, **metrics}
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+class TensorBoardLogger:
+    """Writes TensorBoard event files under ``logdir``."""
+
+    def __init__(self, logdir: str | Path) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.logdir = Path(logdir)
+        self.writer = SummaryWriter(str(self.logdir))
+
+    def log_scalars(self, scalars: dict[str, float], step: int) -> None:
+        for tag, value in scalars.items():
+            self.writer.add_scalar(tag, float(value), step)
+
+    def log_figure(self, tag: str, figure: Any, step: int) -> None:
+        self.writer.add_figure(tag, figure, step, close=True)
+
+    def log_image(self, tag: str, image: np.ndarray, step: int) -> None:
+        self.writer.add_image(tag, image, step, dataformats="HWC")
+
+    def log_text(self, tag: str, text: str, step: int = 0) -> None:
+        self.writer.add_text(tag, text, step)
+
+    def log_hparams(self, hparams: dict[str, Any], metrics: dict[str, float]) -> None:
+        clean = {
+            k: v if isinstance(v, (int, float, str, bool)) else str(v) for k, v in hparams.items()
+        }
+        self.writer.add_hparams(clean, metrics, run_name=".")
+
+    def close(self) -> None:
+        self.writer.flush()
+        self.writer.close()
+
+
+class MultiLogger:
+    """Sends every call to each of several loggers."""
+
+    def __init__(self, *loggers: Logger) -> None:
+        self.loggers = loggers
+
+    def log_scalars(self, scalars: dict[str, float], step: int) -> None:
+        for logger in self.loggers:
+            logger.log_scalars(scalars, step)
+
+    def log_figure(self, tag: str, figure: Any, step: int) -> None:
+        for logger in self.loggers:
+            logger.log_figure(tag, figure, step)
+
+    def log_image(self, tag: str, image: np.ndarray, step: int) -> None:
+        for logger in self.loggers:
+            logger.log_image(tag, image, step)
+
+    def log_text(self, tag: str, text: str, step: int = 0) -> None:
+        for logger in self.loggers:
+            logger.log_text(tag, text, step)
+
+    def log_hparams(self, hparams: dict[str, Any], metrics: dict[str, float]) -> None:
+        for logger in self.loggers:
+            logger.log_hparams(hparams, metrics)
+
+    def close(self) -> None:
+        for logger in self.loggers:
+            logger.close()
+
+
+def hparams_markdown(hparams: dict[str, Any]) -> str:
+    """The hyper-parameters as a two-column markdown table."""
+    rows = "\n".join(f"|{key}|{value}|" for key, value in hparams.items())
+    return f"|param|value|\n|-|-|\n{rows}"
+
+
+def _close(figure: Any) -> None:
+    try:
+        import matplotlib.pyplot as plt
+
+        plt.close(figure)
+    except ImportError:  # pragma: no cover - matplotlib is a dependency
+        pass

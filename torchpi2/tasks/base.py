@@ -1,0 +1,99 @@
+"""The task interface: a DMP set-up plus a cost on roll-outs.
+
+A task owns its DMPs (start, goal, duration, basis functions) and turns roll-outs into the
+state-dependent cost of every time step ``q [..., T]``, with the terminal cost φ added on the last
+step. The control cost ½ Σ_d r_d θ_dᵀθ_d per step is declared by :attr:`Task.control_weight` and
+added by the learners (it depends on θ, not on the roll-out).
+
+Units. θ is in the units of the forcing term (rad/s² before the speed factor). A DMP fitted to a
+minimum-jerk movement has θ of a few hundred, because the forcing term must cancel the spring's
+initial pull α_z β_z (g - y₀). Costs on θ are therefore written on θ / α_z β_z, the forcing term as
+a fraction of that pull (:data:`THETA_SCALE`); this keeps the paper's weights (e.g. 5000 θᵀθ)
+with costs of the paper's order. The paper does not say how it scaled θ.
+
+Costs are summed over time steps without a dt factor ("dt was absorbed as a constant multiplier in
+the cost terms", Table 2).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, ClassVar
+
+import torch
+from torch import Tensor
+
+from torchpi2.dmp import ALPHA_Z, BETA_Z, DMP, Rollout
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+THETA_SCALE = ALPHA_Z * BETA_Z
+"""θ is divided by this (the spring gain, 156.25) wherever a cost penalises θ."""
+
+
+class Task(ABC):
+    """A learning problem on DMP roll-outs.
+
+    Subclasses set :attr:`dmp` and :attr:`control_weight` in ``__init__`` and implement
+    :meth:`cost`. Calling the task maps parameters to state costs, which is the ``objective`` a
+    :class:`~torchpi2.learners.Learner` expects.
+    """
+
+    name: ClassVar[str]
+    default_noise: ClassVar[float]
+    """Exploration std (θ units) used when none is given."""
+    default_updates: ClassVar[int] = 100
+    default_rollouts: ClassVar[int] = 15
+
+    dmp: DMP
+    control_weight: Tensor
+    """``[d]`` r_d of the control cost ½ r_d θ_dᵀθ_d per time step."""
+
+    def initial_theta(self) -> Tensor:
+        """``[d, p]`` θ imitating a minimum-jerk movement from start to goal."""
+        return self.dmp.fit_minimum_jerk()
+
+    def rollout(self, params: Tensor) -> Rollout:
+        """Roll out ``[..., T or 1, d, p]`` parameters; trajectories ``[..., T, d]``."""
+        return self.dmp.rollout(params)
+
+    @abstractmethod
+    def cost(self, rollout: Rollout) -> Tensor:
+        """``[..., T]`` state cost per time step, terminal cost included on the last step."""
+
+    def __call__(self, params: Tensor) -> Tensor:
+        return self.cost(self.rollout(params))
+
+    def describe(self) -> dict[str, float | int | str]:
+        """The task's parameters, for logging."""
+        return {
+            "task": self.name,
+            "dof": self.dmp.dof,
+            "n_basis": self.dmp.n_basis,
+            "duration": self.dmp.duration,
+            "dt": self.dmp.dt,
+        }
+
+    def markers(self) -> list[tuple[float, float]]:
+        """(time, position) points to draw on trajectory plots, e.g. via-points."""
+        return []
+
+    def figure(self, rollouts: Mapping[str, Rollout]) -> Figure:
+        """A figure of single roll-outs (label → trajectories ``[T, d]``), e.g. initial vs now."""
+        from torchpi2.plots import trajectories
+
+        return trajectories(self.dmp.times, rollouts, self.markers())
+
+    def step_index(self, t: float) -> int:
+        """Index of the recorded state at time ``t`` seconds (states are at ``(i + 1) dt``)."""
+        i = round(t / self.dmp.dt) - 1
+        if not 0 <= i < self.dmp.n_steps:
+            raise ValueError(f"time {t} s is outside the movement (0, {self.dmp.duration}] s")
+        return i
+
+
+def theta_weight(weight: float, dof: int, dtype: torch.dtype, device: torch.device) -> Tensor:
+    """Control weight r ``[dof]`` for a penalty ``weight · (θ/THETA_SCALE)ᵀ(θ/THETA_SCALE)``."""
+    return torch.full((dof,), 2.0 * weight / THETA_SCALE**2, dtype=dtype, device=device)
