@@ -97,9 +97,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--reuse",
         type=non_negative_int,
-        default=0,
-        help="keep the best this many roll-outs of the previous update (Section 5.4)",
+        help="keep the best this many roll-outs of the previous update (Section 5.4); "
+        "default: the task's",
     )
+    p.add_argument(
+        "--dof", type=positive_int, help="DOFs of the task's robot, for tasks that have a choice"
+    )
+    p.add_argument("--urdf", metavar="PATH", help="robot description for tasks that use a URDF")
     p.add_argument(
         "--init-std",
         type=non_negative_float,
@@ -138,6 +142,11 @@ def main(argv: list[str] | None = None) -> int:
         save=args.save,
         resume=args.resume,
         progress=not args.no_progress,
+        task_options={
+            key: value
+            for key, value in (("dof", args.dof), ("urdf", args.urdf))
+            if value is not None
+        },
     )
     try:
         result = train(config)

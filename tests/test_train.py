@@ -118,6 +118,8 @@ def test_interrupted_run_resumes_to_the_same_theta(tmp_path):
         (["--updates", "0"], "--updates: must be a positive integer, got 0"),
         (["--device", "cuda:7"], "CUDA is not available"),
         (["--resume", "missing.pt"], "checkpoint 'missing.pt' not found"),
+        (["--task", "reach", "--dof", "3"], "task 'reach' does not take --dof"),
+        (["--reuse", "15"], "reuse must be in [0, rollouts), got 15 with rollouts=15"),
     ],
 )
 def test_bad_flags_give_one_clear_error(tmp_path, args, message):

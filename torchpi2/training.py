@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import json
 import time
 from dataclasses import dataclass, field
@@ -54,8 +55,8 @@ class TrainConfig:
     """active: noise on the most active basis function only; constant: all, held per roll-out."""
     anneal: bool = False
     """Anneal the noise std linearly to 10% over the updates."""
-    reuse: int = 0
-    """Keep the best this many roll-outs of the previous update (Section 5.4)."""
+    reuse: int | None = None
+    """Keep the best this many roll-outs of the previous update (Section 5.4); default: task's."""
     init_std: float = 0.1
     """Std of the N(0, σ²) perturbation of the initial θ per run (Section 5.1)."""
     plot_every: int | None = None
@@ -79,9 +80,14 @@ def build_task(config: TrainConfig) -> Task:
     if config.dtype not in DTYPES:
         raise TrainingError(f"unknown dtype {config.dtype!r}; choose from {', '.join(DTYPES)}")
     device = resolve_device(config.device)
+    task_cls = TASKS[config.task]
+    unknown = set(config.task_options) - set(inspect.signature(task_cls).parameters)
+    if unknown:
+        flags = ", ".join("--" + name.replace("_", "-") for name in sorted(unknown))
+        raise TrainingError(f"task {config.task!r} does not take {flags}")
     try:
-        return TASKS[config.task](**config.task_options, dtype=DTYPES[config.dtype], device=device)
-    except TypeError as err:
+        return task_cls(**config.task_options, dtype=DTYPES[config.dtype], device=device)
+    except (TypeError, ValueError, OSError) as err:
         raise TrainingError(f"task {config.task!r}: {err}") from err
 
 
@@ -134,6 +140,7 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
         updates=task_cls.default_updates if config.updates is None else config.updates,
         rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
         noise=task_cls.default_noise if config.noise is None else config.noise,
+        reuse=task_cls.default_reuse if config.reuse is None else config.reuse,
     )
     if config.updates < 1:
         raise TrainingError(f"--updates must be at least 1, got {config.updates}")

@@ -46,6 +46,7 @@ class Task(ABC):
     """Exploration std (θ units) used when none is given."""
     default_updates: ClassVar[int] = 100
     default_rollouts: ClassVar[int] = 15
+    default_reuse: ClassVar[int] = 0
 
     dmp: DMP
     control_weight: Tensor
