@@ -101,6 +101,16 @@ def parser() -> argparse.ArgumentParser:
         "default: the task's",
     )
     p.add_argument(
+        "--learning-rate",
+        type=positive_float,
+        help="step size of reinforce, gpomdp and enac; default: the tuned table",
+    )
+    p.add_argument(
+        "--fisher",
+        choices=("block", "full"),
+        help="enac: Fisher matrix per DOF (p + 1 roll-outs needed) or full (d·p + 1) (block)",
+    )
+    p.add_argument(
         "--dof", type=positive_int, help="DOFs of the task's robot, for tasks that have a choice"
     )
     p.add_argument("--urdf", metavar="PATH", help="robot description for tasks that use a URDF")
@@ -142,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
         save=args.save,
         resume=args.resume,
         progress=not args.no_progress,
+        learning_rate=args.learning_rate,
+        learner_options={} if args.fisher is None else {"fisher": args.fisher},
         task_options={
             key: value
             for key, value in (("dof", args.dof), ("urdf", args.urdf))

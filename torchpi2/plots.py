@@ -48,24 +48,32 @@ def learning_curves(
     title: str = "",
     log_y: bool = False,
 ) -> Figure:
-    """Mean ± 1 std of the noiseless cost against roll-outs, log x-axis (Figures 1c,d, 2b, 3, 4b).
+    """Noiseless cost against roll-outs over runs, log x-axis (Figures 1c,d, 2b, 3, 4b).
+
+    Linear y (as the paper): mean ± 1 std. Log y: geometric mean ± 1 geometric std, the
+    statistics that stay positive on a log axis.
 
     Args:
         curves: label → (roll-outs ``[U + 1]``, costs ``[U + 1, R]``).
         title: figure title.
-        log_y: also use a log cost axis.
+        log_y: log cost axis.
     """
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     for label, (rollouts, costs) in curves.items():
-        mean, std = costs.mean(1), costs.std(1)
         x = np.maximum(rollouts, 1)
+        if log_y:
+            logs = np.log10(np.maximum(costs, 1e-12))
+            centre, spread = logs.mean(1), logs.std(1)
+            mean, low, high = 10**centre, 10 ** (centre - spread), 10 ** (centre + spread)
+        else:
+            mean, std = costs.mean(1), costs.std(1)
+            low, high = mean - std, mean + std
         ax.plot(x, mean, label=label)
-        ax.fill_between(
-            x, np.maximum(mean - std, 1e-12 if log_y else -np.inf), mean + std, alpha=0.2
-        )
+        ax.fill_between(x, low, high, alpha=0.2)
     ax.set_xscale("log")
     if log_y:
         ax.set_yscale("log")
-    ax.set(xlabel="Number of roll-outs", ylabel="Cost", title=title)
+    ylabel = "Cost (geometric mean ± 1 std)" if log_y else "Cost (mean ± 1 std)"
+    ax.set(xlabel="Number of roll-outs", ylabel=ylabel, title=title)
     ax.legend()
     return fig

@@ -16,7 +16,8 @@ from typing import Any
 
 import torch
 
-from torchpi2.learners import LEARNERS, Learner, NonFiniteCostError
+from torchpi2.defaults import tuned
+from torchpi2.learners import LEARNERS, GradientLearner, Learner, UpdateError
 from torchpi2.logging import Logger, MultiLogger, TensorBoardLogger, hparams_markdown
 from torchpi2.tasks import TASKS, Task
 
@@ -40,7 +41,7 @@ class TrainConfig:
     rollouts: int | None = None
     """Roll-outs per update; default: the task's."""
     noise: float | None = None
-    """Exploration std in θ units; default: the task's."""
+    """Exploration std in θ units; default: the tuned table (torchpi2.defaults), else the task's."""
     seed: int = 0
     """Seed of the one random generator of the job."""
     runs: int = 1
@@ -55,6 +56,8 @@ class TrainConfig:
     """active: noise on the most active basis function only; constant: all, held per roll-out."""
     anneal: bool = False
     """Anneal the noise std linearly to 10% over the updates."""
+    learning_rate: float | None = None
+    """Step size of the gradient learners; default: the tuned table (torchpi2.defaults)."""
     reuse: int | None = None
     """Keep the best this many roll-outs of the previous update (Section 5.4); default: task's."""
     init_std: float = 0.1
@@ -81,7 +84,7 @@ def build_task(config: TrainConfig) -> Task:
         raise TrainingError(f"unknown dtype {config.dtype!r}; choose from {', '.join(DTYPES)}")
     device = resolve_device(config.device)
     task_cls = TASKS[config.task]
-    unknown = set(config.task_options) - set(inspect.signature(task_cls).parameters)
+    unknown = set(config.task_options) - accepted_options(task_cls)
     if unknown:
         flags = ", ".join("--" + name.replace("_", "-") for name in sorted(unknown))
         raise TrainingError(f"task {config.task!r} does not take {flags}")
@@ -89,6 +92,19 @@ def build_task(config: TrainConfig) -> Task:
         return task_cls(**config.task_options, dtype=DTYPES[config.dtype], device=device)
     except (TypeError, ValueError, OSError) as err:
         raise TrainingError(f"task {config.task!r}: {err}") from err
+
+
+def accepted_options(cls: type) -> set[str]:
+    """Keyword arguments ``cls(...)`` accepts, following ``**kwargs`` up the base classes."""
+    names: set[str] = set()
+    for klass in cls.__mro__:
+        if "__init__" not in vars(klass):
+            continue
+        params = inspect.signature(klass.__init__).parameters.values()
+        names |= {p.name for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)}
+        if not any(p.kind is p.VAR_KEYWORD for p in params):
+            break
+    return names - {"self"}
 
 
 def resolve_device(name: str) -> torch.device:
@@ -103,19 +119,26 @@ def resolve_device(name: str) -> torch.device:
 
 
 def build_learner(config: TrainConfig, task: Task, generator: torch.Generator) -> Learner:
-    """The learner of ``config``, starting from the task's θ plus N(0, init_std²) per run."""
-    if config.learner not in LEARNERS:
-        raise TrainingError(
-            f"unknown learner {config.learner!r}; choose from {', '.join(LEARNERS)}"
-        )
+    """The learner of a filled-in ``config`` (:func:`fill_defaults`), starting from the task's θ
+    plus N(0, init_std²) per run."""
     if config.runs < 1:
         raise TrainingError(f"--runs must be at least 1, got {config.runs}")
     theta = task.initial_theta()
     perturbation = torch.randn(
         (config.runs, *theta.shape), generator=generator, dtype=theta.dtype, device=theta.device
     )
+    cls = LEARNERS[config.learner]
+    options = dict(config.learner_options)
+    if issubclass(cls, GradientLearner):
+        options["learning_rate"] = config.learning_rate
+    if cls.uses_log_reward:
+        options["log_reward"] = task.log_reward
+    unknown = set(options) - accepted_options(cls)
+    if unknown:
+        flags = ", ".join("--" + name.replace("_", "-") for name in sorted(unknown))
+        raise TrainingError(f"learner {config.learner!r} does not take {flags}")
     try:
-        return LEARNERS[config.learner](
+        return cls(
             task.dmp,
             theta + config.init_std * perturbation,
             rollouts=config.rollouts,
@@ -124,7 +147,7 @@ def build_learner(config: TrainConfig, task: Task, generator: torch.Generator) -
             exploration=config.exploration,
             anneal_updates=config.updates if config.anneal else None,
             reuse=config.reuse,
-            **config.learner_options,
+            **options,
         )
     except (TypeError, ValueError) as err:
         raise TrainingError(f"learner {config.learner!r}: {err}") from err
@@ -134,14 +157,35 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
     """A copy of ``config`` with the task's defaults filled in, checked for bad values."""
     if config.task not in TASKS:
         raise TrainingError(f"unknown task {config.task!r}; choose from {', '.join(TASKS)}")
-    task_cls = TASKS[config.task]
+    if config.learner not in LEARNERS:
+        raise TrainingError(
+            f"unknown learner {config.learner!r}; choose from {', '.join(LEARNERS)}"
+        )
+    task_cls, learner_cls = TASKS[config.task], LEARNERS[config.learner]
+    table = tuned(config.learner, config.task)
+    gradient = issubclass(learner_cls, GradientLearner)
+    if config.learning_rate is not None and not gradient:
+        raise TrainingError(f"learner {config.learner!r} has no learning rate")
     config = dataclasses.replace(
         config,
         updates=task_cls.default_updates if config.updates is None else config.updates,
         rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
-        noise=task_cls.default_noise if config.noise is None else config.noise,
-        reuse=task_cls.default_reuse if config.reuse is None else config.reuse,
+        noise=table.get("noise", task_cls.default_noise) if config.noise is None else config.noise,
+        reuse=int(table.get("reuse", task_cls.default_reuse))
+        if config.reuse is None
+        else config.reuse,
+        learning_rate=table.get("learning_rate")
+        if config.learning_rate is None
+        else config.learning_rate,
+        task_options={**table.get("task", {}), **config.task_options},
     )
+    if gradient and config.learning_rate is None:
+        raise TrainingError(
+            f"no tuned learning rate for {config.learner} on {config.task}; "
+            f"pass --learning-rate (experiments/tune.py finds one)"
+        )
+    if config.learning_rate is not None and not config.learning_rate > 0:
+        raise TrainingError(f"--learning-rate must be positive, got {config.learning_rate}")
     if config.updates < 1:
         raise TrainingError(f"--updates must be at least 1, got {config.updates}")
     if config.rollouts < 2:
@@ -302,7 +346,7 @@ def train(config: TrainConfig, logger: Logger | None = None) -> dict[str, Any]:
             start = time.perf_counter()
             try:
                 metrics = learner.step(task, generator, log)
-            except NonFiniteCostError as err:
+            except UpdateError as err:
                 raise TrainingError(
                     f"update {learner.updates + 1} failed: {err}"
                     + (

@@ -1,9 +1,28 @@
 """Learners: PI² and the paper's comparison algorithms, on one ask/tell base class."""
 
-from torchpi2.learners.base import Exploration, Learner, NonFiniteCostError
+from torchpi2.learners.base import Exploration, Learner, NonFiniteCostError, UpdateError
+from torchpi2.learners.enac import ENAC
+from torchpi2.learners.gpomdp import GPOMDP
+from torchpi2.learners.gradient import GradientLearner
 from torchpi2.learners.pi2 import PI2
+from torchpi2.learners.power import PoWER
+from torchpi2.learners.reinforce import Reinforce
 
-LEARNERS: dict[str, type[Learner]] = {cls.name: cls for cls in (PI2,)}
+LEARNERS: dict[str, type[Learner]] = {
+    cls.name: cls for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER)
+}
 """Learner classes by their ``--learner`` name."""
 
-__all__ = ["LEARNERS", "PI2", "Exploration", "Learner", "NonFiniteCostError"]
+__all__ = [
+    "ENAC",
+    "GPOMDP",
+    "LEARNERS",
+    "PI2",
+    "Exploration",
+    "GradientLearner",
+    "Learner",
+    "NonFiniteCostError",
+    "PoWER",
+    "Reinforce",
+    "UpdateError",
+]

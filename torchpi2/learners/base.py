@@ -36,7 +36,11 @@ class MetricsSink(Protocol):
     def log_scalars(self, scalars: dict[str, float], step: int) -> None: ...
 
 
-class NonFiniteCostError(ValueError):
+class UpdateError(ValueError):
+    """An update could not be computed from these roll-outs; the learner's state is unchanged."""
+
+
+class NonFiniteCostError(UpdateError):
     """A roll-out returned a NaN or infinite cost; the learner's state is unchanged."""
 
 
@@ -113,6 +117,8 @@ class Learner(ABC):
     name: ClassVar[str] = "learner"
     min_rollouts: ClassVar[int] = 2
     supports_reuse: ClassVar[bool] = True
+    uses_log_reward: ClassVar[bool] = False
+    """True for learners that need the task's probability-like reward (``log_reward=``)."""
 
     def __init__(
         self,
@@ -139,10 +145,10 @@ class Learner(ABC):
         std = torch.as_tensor(noise_std, **kw).expand(dmp.dof).clone()
         if not bool(torch.isfinite(std).all()) or bool((std <= 0).any()):
             raise ValueError(f"noise std must be positive and finite, got {noise_std}")
-        if rollouts < self.min_rollouts:
+        needed, why = self.required_rollouts(dmp)
+        if rollouts < needed:
             raise ValueError(
-                f"{self.name} needs at least {self.min_rollouts} roll-outs per update, "
-                f"got {rollouts}"
+                f"{self.name} needs at least {needed} roll-outs per update{why}, got {rollouts}"
             )
         if reuse and not self.supports_reuse:
             raise ValueError(
@@ -168,6 +174,11 @@ class Learner(ABC):
         self.updates = 0
         self.rollouts_done = 0
         self._kept: tuple[Tensor, Tensor] | None = None  # (params [R,k,T,d,p], q [R,k,T])
+
+    def required_rollouts(self, dmp: DMP) -> tuple[int, str]:
+        """Fewest roll-outs per update this learner works with, and why (for the error)."""
+        del dmp
+        return self.min_rollouts, ""
 
     # ----------------------------------------------------------------- ask / tell
 
@@ -270,6 +281,16 @@ class Learner(ABC):
         else:
             sq = torch.linalg.vector_norm(self.theta[:, None, None] + noise, dim=-1).square()
         return costs + 0.5 * (sq * self.control_weight).sum(-1)
+
+    def scores(self, noise: Tensor) -> Tensor:
+        """Log-likelihood gradients ∇_θ ln p of the exploration, ``[R, K, T, d, p]``.
+
+        Each held draw ε ~ N(0, σ²) contributes ε / σ² once, at the step where it is drawn, so
+        the sum over time is the score of the whole roll-out. Valid for freshly drawn noise only
+        (not for re-expressed, reused roll-outs).
+        """
+        std = self.current_std()[:, None]  # [d, 1]
+        return noise * self.sampler.draw_steps[:, None, None] / std.square()
 
     def evaluate(self, objective: Objective) -> Tensor:
         """``[R]`` total cost J of the noiseless roll-out of the current θ."""

@@ -18,7 +18,7 @@ the cost terms", Table 2).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, ClassVar
 
 import torch
@@ -51,6 +51,10 @@ class Task(ABC):
     dmp: DMP
     control_weight: Tensor
     """``[d]`` r_d of the control cost ½ r_d θ_dᵀθ_d per time step."""
+
+    log_reward: Callable[[Tensor], Tensor] | None = None
+    """Tasks whose reward can act as an improper probability (for PoWER) define
+    ``log_reward(q [..., T]) -> log r̃ [..., T]``; ``None`` for the others."""
 
     def initial_theta(self) -> Tensor:
         """``[d, p]`` θ imitating a minimum-jerk movement from start to goal."""

@@ -56,7 +56,8 @@ class ViaPoint(Task):
     """1-DOF via-point (Section 5.2): pass through G = 0.25 at t = 300 ms on the way to g = 1.
 
     r_300ms = 1e8 (G - y_300ms)², φ = 0, and no other cost ("only this single reward was given").
-    ``control_weight`` adds w θ̃ᵀθ̃ per step if wanted (0 by default, as in the paper).
+    ``control_weight`` adds w θ̃ᵀθ̃ per step if wanted (0 by default, as in the paper). For PoWER
+    the task defines the probability-like reward r̃ = exp(-r / λ) (:meth:`log_reward`).
     """
 
     name: ClassVar[str] = "viapoint"
@@ -73,11 +74,15 @@ class ViaPoint(Task):
         dt: float = 0.01,
         n_basis: int = 10,
         control_weight: float = 0.0,
+        reward_temperature: float = 100.0,
         dtype: torch.dtype = torch.float64,
         device: torch.device | str = "cpu",
     ) -> None:
+        if not reward_temperature > 0:
+            raise ValueError(f"reward_temperature must be positive, got {reward_temperature}")
         self.dmp = DMP([0.0], [goal], duration, dt, n_basis, dtype=dtype, device=device)
         self.via, self.via_weight = via, via_weight
+        self.reward_temperature = reward_temperature
         self.via_time = via_time
         self.via_index = self.step_index(via_time)
         self.control_weight = theta_weight(control_weight, 1, dtype, self.dmp.device)
@@ -87,6 +92,15 @@ class ViaPoint(Task):
         miss = rollout.position[..., self.via_index, 0] - self.via
         q[..., self.via_index] = self.via_weight * miss.square()
         return q
+
+    def log_reward(self, costs: Tensor) -> Tensor:
+        """log r̃ for PoWER: r̃_300ms = exp(-r_300ms / λ), r̃ = 0 at every other step (Section 5.2).
+
+        r̃ has the same optimum as r; λ is ``reward_temperature``.
+        """
+        log_r = torch.full_like(costs, -torch.inf)
+        log_r[..., self.via_index] = -costs[..., self.via_index] / self.reward_temperature
+        return log_r
 
     def describe(self) -> dict[str, float | int | str]:
         return {**super().describe(), "via": self.via, "via_time": self.via_time}

@@ -1,0 +1,136 @@
+"""Sweep exploration noise (and the learning rate) per learner and task, as the paper did.
+
+"Exploration noise and, when applicable, learning rates were tuned for every individual
+algorithm to achieve the best possible numerically stable performance" (Section 5). Each setting
+runs R seeded runs at once; its score is the mean over runs and updates of log10(noiseless cost),
+the area under the log learning curve, so it rewards learning fast and ending low. A setting whose
+cost becomes NaN/inf or ends above its start is "unstable" and cannot win. PI² is only ever tuned
+in its noise.
+
+    python experiments/tune.py --task viapoint                # all learners
+    python experiments/tune.py --task reach --learners pi2 enac --updates 500
+
+Writes ``experiments/results/tuning_{task}.md`` (every setting, best first) and prints the best
+setting per learner, to be copied into ``torchpi2/defaults.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import time
+from pathlib import Path
+
+import torch
+
+from torchpi2.learners import LEARNERS, GradientLearner, UpdateError
+from torchpi2.tasks import TASKS
+
+NOISES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0)
+RATES = {
+    "reinforce": (1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0),
+    "gpomdp": (1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0),
+    "enac": (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1),
+}
+
+
+POWER = {"reuse": (5, 10), "reward_temperature": (1e2, 1e3, 1e4, 1e5)}
+"""PoWER's extra settings: kept roll-outs and the via-point reward's λ in r̃ = exp(-r/λ)."""
+
+
+def score(
+    learner_name: str, task_name: str, noise: float, rate: float | None, extra: dict, args
+) -> dict:
+    """Learn with one setting; return its score and summary numbers."""
+    task = TASKS[task_name](**extra.get("task", {}))
+    gen = torch.Generator().manual_seed(args.seed)
+    theta = task.initial_theta()
+    theta = theta + 0.1 * torch.randn((args.runs, *theta.shape), generator=gen, dtype=theta.dtype)
+    cls = LEARNERS[learner_name]
+    kwargs = {"rollouts": args.rollouts, "noise_std": noise, "control_weight": task.control_weight}
+    if rate is not None:
+        kwargs["learning_rate"] = rate
+    if cls.uses_log_reward:
+        kwargs["log_reward"] = task.log_reward
+        kwargs["reuse"] = extra["reuse"]
+    learner = cls(task.dmp, theta, **kwargs)
+    try:
+        costs = learner.learn(task, args.updates, gen)  # [U + 1, R]
+    except UpdateError:
+        return {"score": math.inf, "final": math.nan, "status": "unstable (non-finite)"}
+    if not bool(torch.isfinite(costs).all()) or bool((costs[-1] > costs[0]).any()):
+        return {"score": math.inf, "final": float(costs[-1].mean()), "status": "unstable"}
+    return {
+        "score": float(costs.clamp_min(1e-12).log10().mean()),
+        "final": float(costs[-1].mean()),
+        "status": "ok",
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", choices=sorted(TASKS), default="viapoint")
+    parser.add_argument("--learners", nargs="+", choices=sorted(LEARNERS), default=sorted(LEARNERS))
+    parser.add_argument("--updates", type=int, default=300)
+    parser.add_argument("--rollouts", type=int, default=15)
+    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=1000, help="seed (distinct from the figures')")
+    parser.add_argument("--out", default="experiments/results")
+    args = parser.parse_args()
+    if TASKS[args.task].log_reward is None and "power" in args.learners:
+        args.learners = [name for name in args.learners if name != "power"]
+    rows, best = [], {}
+    start = time.perf_counter()
+    for name in args.learners:
+        cls = LEARNERS[name]
+        rates = RATES.get(name, (None,)) if issubclass(cls, GradientLearner) else (None,)
+        extras = [{}]
+        if cls.uses_log_reward:
+            extras = [
+                {"reuse": k, "task": {"reward_temperature": lam}}
+                for k, lam in itertools.product(POWER["reuse"], POWER["reward_temperature"])
+            ]
+        for noise, rate, extra in itertools.product(NOISES, rates, extras):
+            result = score(name, args.task, noise, rate, extra, args)
+            rows.append((name, noise, rate, extra, result))
+            if result["score"] < best.get(name, (math.inf,))[0]:
+                best[name] = (result["score"], noise, rate, extra, result["final"])
+    elapsed = time.perf_counter() - start
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    lines = [
+        f"# Tuning on `{args.task}`",
+        "",
+        f"{args.runs} runs × {args.updates} updates × {args.rollouts} roll-outs per setting, "
+        f"seed {args.seed}; score = mean log10 noiseless cost over updates and runs (lower is "
+        f"better). `python experiments/tune.py --task {args.task}` took {elapsed:.0f} s.",
+        "",
+        "| learner | noise | learning rate | other | score | final cost | status |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, noise, rate, extra, result in sorted(rows, key=lambda r: (r[0], r[4]["score"])):
+        lr = "—" if rate is None else f"{rate:g}"
+        other = describe(extra)
+        lines.append(
+            f"| {name} | {noise:g} | {lr} | {other} | {result['score']:.3f} "
+            f"| {result['final']:.4g} | {result['status']} |"
+        )
+    (out / f"tuning_{args.task}.md").write_text("\n".join(lines) + "\n")
+    print(f"best settings on {args.task} ({elapsed:.0f} s):")
+    for name, (value, noise, rate, extra, final) in best.items():
+        print(
+            f"  {name:10s} noise {noise:g}  learning rate {rate}  {describe(extra)}  "
+            f"score {value:.3f}  final {final:.4g}"
+        )
+
+
+def describe(extra: dict) -> str:
+    """PoWER's extra settings as text."""
+    if not extra:
+        return "—"
+    return f"reuse {extra['reuse']}, λ {extra['task']['reward_temperature']:g}"
+
+
+if __name__ == "__main__":
+    main()

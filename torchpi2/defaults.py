@@ -1,0 +1,30 @@
+"""Tuned settings per learner and task: the one table ``train.py`` and the experiments use.
+
+Chosen by ``experiments/tune.py`` (results in ``experiments/results/tuning_{task}.md``), as the
+paper did: "exploration noise and, when applicable, learning rates were tuned for every
+individual algorithm". PI² is tuned in its noise only, and by default uses the task's noise.
+Noise is the exploration std in θ units; learning rates are in θ² per unit of cost.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+TUNED: dict[tuple[str, str], dict[str, Any]] = {
+    ("pi2", "reach"): {"noise": 20.0},
+    ("pi2", "viapoint"): {"noise": 10.0},
+    ("reinforce", "reach"): {"noise": 2.0, "learning_rate": 0.1},
+    ("reinforce", "viapoint"): {"noise": 1.0, "learning_rate": 0.01},
+    ("gpomdp", "reach"): {"noise": 10.0, "learning_rate": 0.1},
+    ("gpomdp", "viapoint"): {"noise": 1.0, "learning_rate": 0.01},
+    ("enac", "reach"): {"noise": 2.0, "learning_rate": 0.1},
+    ("enac", "viapoint"): {"noise": 1.0, "learning_rate": 0.01},
+    ("power", "viapoint"): {"noise": 20.0, "reuse": 5, "task": {"reward_temperature": 100.0}},
+}
+"""(learner, task) → {"noise": σ, "learning_rate": α, "reuse": k, "task": {task options}};
+absent keys use the task's defaults. PoWER's row sets the via-point reward's λ (r̃ = exp(-r/λ))."""
+
+
+def tuned(learner: str, task: str) -> dict[str, Any]:
+    """The tuned settings of ``learner`` on ``task`` (empty if none were tuned)."""
+    return dict(TUNED.get((learner, task), {}))

@@ -1,0 +1,71 @@
+"""Shared machinery of the policy-gradient learners (Section 4.2): a step along an estimate.
+
+REINFORCE, GPOMDP and eNAC differ only in how they estimate the gradient of the expected cost
+from one batch of roll-outs; the step θ ← θ - α ĝ, the learning rate and the metrics live here.
+They are on-policy, so roll-out reuse is refused.
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from typing import Any, ClassVar
+
+import torch
+from torch import Tensor
+
+from torchpi2.dmp import DMP
+from torchpi2.learners.base import Learner, UpdateError
+
+
+def optimal_baseline(score_sq: Tensor, returns: Tensor) -> Tensor:
+    """Variance-minimising baseline b = E[s² R] / E[s²] over roll-outs (dimension 1).
+
+    Args:
+        score_sq: ``[R, K, ...]`` squared (summed) log-likelihood gradients per component.
+        returns: ``[R, K, ...]`` costs, broadcastable to ``score_sq``.
+
+    Returns:
+        ``[R, 1, ...]``; where no roll-out explored a component (E[s²] = 0), the mean return.
+    """
+    num = (score_sq * returns).mean(1, keepdim=True)
+    den = score_sq.mean(1, keepdim=True)
+    mean = returns.mean(1, keepdim=True).expand_as(num)
+    return torch.where(den > 0, num / den.clamp_min(torch.finfo(den.dtype).tiny), mean)
+
+
+class GradientLearner(Learner):
+    """A learner that steps against a gradient estimate: θ ← θ - α ĝ (costs are minimised).
+
+    Args:
+        learning_rate: α, in θ² per unit of cost (tuned per task, as in the paper).
+        **kwargs: see :class:`~torchpi2.learners.base.Learner`.
+    """
+
+    supports_reuse: ClassVar[bool] = False
+
+    def __init__(self, dmp: DMP, theta: Tensor, *, learning_rate: float = 1e-3, **kwargs: Any):
+        if not (learning_rate > 0 and learning_rate < float("inf")):
+            raise ValueError(f"learning rate must be a positive number, got {learning_rate}")
+        super().__init__(dmp, theta, **kwargs)
+        self.learning_rate = float(learning_rate)
+
+    @abstractmethod
+    def gradient(self, noise: Tensor, costs: Tensor) -> Tensor:
+        """``[R, d, p]`` estimate of the gradient of the expected cost from one batch."""
+
+    def _delta(self, noise: Tensor, costs: Tensor) -> tuple[Tensor, dict[str, float]]:
+        grad = self.gradient(noise, costs)
+        if not bool(torch.isfinite(grad).all()):
+            raise UpdateError(f"{self.name} gradient estimate is not finite; theta left unchanged")
+        norm = grad.flatten(1).norm(dim=1).mean()
+        return -self.learning_rate * grad, {
+            "learner/gradient_norm": float(norm),
+            "learner/step_size": float(self.learning_rate * norm),
+        }
+
+    def returns(self, noise: Tensor, costs: Tensor) -> Tensor:
+        """``[R, K]`` total cost J of each roll-out, control cost of θ + ε included."""
+        return self.step_costs(noise, costs).sum(-1)
+
+    def hparams(self) -> dict[str, float | int | str]:
+        return {**super().hparams(), "learning_rate": self.learning_rate}
