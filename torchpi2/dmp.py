@@ -148,7 +148,8 @@ class DMP:
         for m in range(T):
             impulse[m] = power
             power = A @ power
-        lag = torch.arange(T)[:, None] - torch.arange(T)[None, :]  # i - k
+        steps = torch.arange(T, device=self.device)
+        lag = steps[:, None] - steps[None, :]  # i - k
         causal = lag >= 0
         resp = impulse[lag.clamp(min=0)] * causal[..., None]  # [T, T, 2]
         self._resp_y, self._resp_z = resp[..., 0], resp[..., 1]
@@ -268,19 +269,6 @@ class DMP:
     def most_active(self) -> Tensor:
         """``[T]`` index of the most active basis function at each step."""
         return self.kernels.argmax(-1)
-
-    def to(self, device: torch.device | str) -> DMP:
-        """A copy of this DMP whose tensors live on ``device``."""
-        return DMP(
-            self.y0.to(device),
-            self.goal.to(device),
-            self.duration,
-            self.dt,
-            self.n_basis,
-            self.amplitude.to(device),
-            self.dtype,
-            device,
-        )
 
 
 def phase_segments(most_active: Tensor) -> Tensor:
