@@ -77,3 +77,57 @@ def learning_curves(
     ax.set(xlabel="Number of roll-outs", ylabel=ylabel, title=title)
     ax.legend()
     return fig
+
+
+def stroboscopic_arm(
+    ax: plt.Axes, arm: Tensor | np.ndarray, every: int = 5, color: str = "0.35"
+) -> None:
+    """Draw an arm at every ``every``-th time step, fading in with time (Figure 3b,d,f).
+
+    Args:
+        ax: axes to draw into.
+        arm: ``[T, L, 2]`` positions of the arm's L link origins, base first, end-effector last.
+        every: time steps between snapshots; the first and last are always drawn.
+        color: line colour.
+    """
+    pts = arm.detach().cpu().numpy() if isinstance(arm, Tensor) else np.asarray(arm)
+    steps = sorted({*range(0, len(pts), max(1, every)), len(pts) - 1})
+    for n, i in enumerate(steps):
+        alpha = 0.15 + 0.6 * n / max(1, len(steps) - 1)
+        ax.plot(pts[i, :, 0], pts[i, :, 1], "-", color=color, alpha=alpha, lw=1.0, zorder=1)
+        ax.plot(pts[i, -1, 0], pts[i, -1, 1], ".", color=color, alpha=alpha, ms=4, zorder=1)
+    ax.plot([0.0], [0.0], "s", color="k", ms=5, zorder=3)  # the base
+
+
+def arm_paths(
+    paths: Mapping[str, Tensor | np.ndarray],
+    via: tuple[float, float] | None = None,
+    arm: Tensor | np.ndarray | None = None,
+    title: str = "",
+    every: int = 5,
+) -> Figure:
+    """End-effector paths in the plane with the via-point G (as the paper's Figure 3b,d,f).
+
+    Args:
+        paths: label → end-effector ``[T, 2]`` (x, y) over time, e.g. initial vs now.
+        via: the via-point, drawn as a black dot labelled G.
+        arm: ``[T, L, 2]`` link origins for a stroboscopic sketch of the arm (see
+            :func:`stroboscopic_arm`), usually of the last path.
+        title: axes title.
+        every: time steps between the arm's snapshots.
+    """
+    fig, ax = plt.subplots(figsize=(5.2, 4.6), constrained_layout=True)
+    if arm is not None:
+        stroboscopic_arm(ax, arm, every)
+    for label, path in paths.items():
+        xy = path.detach().cpu().numpy() if isinstance(path, Tensor) else np.asarray(path)
+        ax.plot(xy[:, 0], xy[:, 1], lw=2, label=label, zorder=2)
+    if via is not None:
+        ax.plot([via[0]], [via[1]], "ko", zorder=4)
+        ax.annotate("G", via, textcoords="offset points", xytext=(6, 4))
+    ax.axvline(0.0, color="0.7", lw=0.8, zorder=0)
+    ax.axhline(0.0, color="0.7", lw=0.8, zorder=0)
+    ax.set_aspect("equal")
+    ax.set(xlabel="x [m]", ylabel="y [m]", title=title)
+    ax.legend(loc="lower left")
+    return fig
