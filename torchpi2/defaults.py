@@ -25,6 +25,12 @@ TUNED: dict[tuple[str, str], dict[str, Any]] = {
 absent keys use the task's defaults. PoWER's row sets the via-point reward's λ (r̃ = exp(-r/λ))."""
 
 
-def tuned(learner: str, task: str) -> dict[str, Any]:
-    """The tuned settings of ``learner`` on ``task`` (empty if none were tuned)."""
+def tuned(learner: str, task: str, dof: int | None = None) -> dict[str, Any]:
+    """The tuned settings of ``learner`` on ``task`` (empty if none were tuned).
+
+    A task with a choice of DOFs may have rows per DOF, keyed ``"{task}:{dof}"`` (e.g.
+    ``"arm:10"``); they take precedence over the task's own row.
+    """
+    if dof is not None and (learner, f"{task}:{dof}") in TUNED:
+        return dict(TUNED[(learner, f"{task}:{dof}")])
     return dict(TUNED.get((learner, task), {}))

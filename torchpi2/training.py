@@ -162,7 +162,7 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
             f"unknown learner {config.learner!r}; choose from {', '.join(LEARNERS)}"
         )
     task_cls, learner_cls = TASKS[config.task], LEARNERS[config.learner]
-    table = tuned(config.learner, config.task)
+    table = tuned(config.learner, config.task, config.task_options.get("dof"))
     gradient = issubclass(learner_cls, GradientLearner)
     if config.learning_rate is not None and not gradient:
         raise TrainingError(f"learner {config.learner!r} has no learning rate")
