@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -25,16 +23,6 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def arms() -> dict[int, Arm]:
     return {d: Arm(dof=d) for d in (2, 10, 50)}
-
-
-def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, str(ROOT / "train.py"), *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=300,
-    )
 
 
 def learn(task: Arm, updates: int, runs: int = 5, seed: int = 0) -> tuple[PI2, torch.Tensor]:
@@ -229,8 +217,8 @@ def test_pi2_lowers_the_ten_dof_cost_100x(arms: dict[int, Arm]) -> None:
 # --------------------------------------------------------------------------- CLI
 
 
-def test_cli_arm_run_writes_summary(tmp_path: Path) -> None:
-    out = cli(
+def test_cli_arm_run_writes_summary(tmp_path: Path, train_cli) -> None:
+    out = train_cli(
         "--task", "arm", "--dof", "2", "--updates", "3", "--no-progress", "--logdir", "tmp",
         cwd=tmp_path,
     )  # fmt: skip
@@ -251,11 +239,13 @@ def test_cli_arm_run_writes_summary(tmp_path: Path) -> None:
     ],
 )
 def test_cli_bad_urdf_is_one_clear_line(
-    tmp_path: Path, name: str, text: str | None, message: str
+    tmp_path: Path, name: str, text: str | None, message: str, train_cli
 ) -> None:
     if text is not None:
         (tmp_path / name).write_text(text)
-    out = cli("--task", "arm", "--urdf", name, "--no-progress", "--logdir", "tmp", cwd=tmp_path)
+    out = train_cli(
+        "--task", "arm", "--urdf", name, "--no-progress", "--logdir", "tmp", cwd=tmp_path
+    )
     assert out.returncode == 1
     assert "Traceback" not in out.stderr
     (line,) = out.stderr.strip().splitlines()
@@ -263,10 +253,10 @@ def test_cli_bad_urdf_is_one_clear_line(
     assert not (tmp_path / "tmp").exists()
 
 
-def test_cli_dof_without_urdf_names_the_file_and_the_fix(tmp_path: Path) -> None:
+def test_cli_dof_without_urdf_names_the_file_and_the_fix(tmp_path: Path, train_cli) -> None:
     if arm_urdf_path(3).exists():
         pytest.skip("urdf/planar_arm_3.urdf has been generated")
-    out = cli("--task", "arm", "--dof", "3", "--no-progress", "--logdir", "tmp", cwd=tmp_path)
+    out = train_cli("--task", "arm", "--dof", "3", "--no-progress", "--logdir", "tmp", cwd=tmp_path)
     assert out.returncode == 1
     assert "Traceback" not in out.stderr
     (line,) = out.stderr.strip().splitlines()

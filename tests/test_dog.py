@@ -2,8 +2,6 @@
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -233,24 +231,8 @@ def test_bad_options_raise(kwargs, match):
         Dog(**kwargs)
 
 
-def test_train_cli_runs_the_dog_task(tmp_path):
-    out = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "train.py"),
-            "--task",
-            "dog",
-            "--updates",
-            "2",
-            "--no-progress",
-            "--logdir",
-            str(tmp_path),
-        ],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=300,
-    )
+def test_train_cli_runs_the_dog_task(tmp_path, train_cli):
+    out = train_cli("--task", "dog", "--updates", "2", "--no-progress", "--logdir", str(tmp_path))
     assert out.returncode == 0, out.stderr
     assert "pi2 on dog: cost" in out.stdout
     (run_dir,) = tmp_path.iterdir()

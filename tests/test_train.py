@@ -1,8 +1,6 @@
 """train.py and torchpi2.training: outputs, checkpoints, resume, and errors on bad input."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -15,18 +13,8 @@ from torchpi2.training import TrainConfig, TrainingError, train
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def cli(*args, cwd=ROOT):
-    return subprocess.run(
-        [sys.executable, str(ROOT / "train.py"), *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=300,
-    )
-
-
-def test_cli_smoke_run_writes_tensorboard_and_summary(tmp_path):
-    out = cli(
+def test_cli_smoke_run_writes_tensorboard_and_summary(tmp_path, train_cli):
+    out = train_cli(
         "--task",
         "reach",
         "--updates",
@@ -122,8 +110,8 @@ def test_interrupted_run_resumes_to_the_same_theta(tmp_path):
         (["--reuse", "15"], "reuse must be in [0, rollouts), got 15 with rollouts=15"),
     ],
 )
-def test_bad_flags_give_one_clear_error(tmp_path, args, message):
-    out = cli(*args, "--logdir", str(tmp_path), "--no-progress", cwd=tmp_path)
+def test_bad_flags_give_one_clear_error(tmp_path, args, message, train_cli):
+    out = train_cli(*args, "--logdir", str(tmp_path), "--no-progress", cwd=tmp_path)
     assert out.returncode != 0
     assert message in out.stderr
     assert "Traceback" not in out.stderr
