@@ -272,7 +272,7 @@ def train(config: TrainConfig, logger: Logger | None = None) -> dict[str, Any]:
         history.append(learner.evaluate(task))
         rollouts.append(0)
     initial_theta = task.initial_theta()
-    plot_every = config.plot_every or max(1, config.updates // 10)
+    plot_every = config.plot_every or -(-config.updates // 10)  # about ten figures a run
 
     # Generator state at the start of the update in progress: an update interrupted before
     # θ changed is redone from the same random numbers on resume.
