@@ -263,23 +263,29 @@ class Learner(ABC):
 
     # ----------------------------------------------------------- shared pieces
 
-    def step_costs(self, noise: Tensor, costs: Tensor, projected: bool = False) -> Tensor:
-        """``[R, K, T]`` immediate cost r_t = q_t + ½ Σ_d r_d |θ_d + ε_t,d|².
+    def step_costs(self, noise: Tensor, costs: Tensor) -> Tensor:
+        """``[R, K, T]`` immediate cost r_t = q_t + ½ Σ_d r_d |θ_d + ε_t,d|² of each roll-out."""
+        if not bool(self.control_weight.any()):
+            return costs
+        sq = torch.linalg.vector_norm(self.theta[:, None, None] + noise, dim=-1).square()
+        return costs + 0.5 * (sq * self.control_weight).sum(-1)
 
-        With ``projected`` the noise enters through its projection M_t ε_t = c_t g_t, as in
-        PI²'s cost-to-go (Table 2); |θ + c g|² is expanded so that only ``[R, K, T, d]`` tensors
-        are formed.
+    def projected_step_costs(self, coefficients: Tensor, costs: Tensor) -> Tensor:
+        """``[R, K, T]`` r_t = q_t + ½ Σ_d r_d |θ_d + M_t ε_t,d|², PI²'s cost-to-go terms (Table 2).
+
+        Args:
+            coefficients: ``[R, K, T, d]`` c_t in M_t ε_t = c_t g_t (see projection_coefficients).
+            costs: ``[R, K, T]`` state costs q.
+
+        |θ + c g|² = |θ|² + 2 c θᵀg + c² |g|² needs only ``[R, K, T, d]`` tensors.
         """
         if not bool(self.control_weight.any()):
             return costs
-        if projected:
-            theta_sq = self.theta.square().sum(-1)[:, None, None]  # [R, 1, 1, d]
-            basis = self.dmp.basis
-            c = projection_coefficients(noise, basis)  # [R, K, T, d]
-            theta_g = torch.einsum("rdp,tp->rtd", self.theta, basis)[:, None]  # [R, 1, T, d]
-            sq = theta_sq + 2 * c * theta_g + c.square() * basis.square().sum(-1)[:, None]
-        else:
-            sq = torch.linalg.vector_norm(self.theta[:, None, None] + noise, dim=-1).square()
+        basis = self.dmp.basis
+        theta_sq = self.theta.square().sum(-1)[:, None, None]  # [R, 1, 1, d]
+        theta_g = torch.einsum("rdp,tp->rtd", self.theta, basis)[:, None]  # [R, 1, T, d]
+        c = coefficients
+        sq = theta_sq + 2 * c * theta_g + c.square() * basis.square().sum(-1)[:, None]
         return costs + 0.5 * (sq * self.control_weight).sum(-1)
 
     def scores(self, noise: Tensor) -> Tensor:

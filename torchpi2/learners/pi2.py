@@ -61,10 +61,11 @@ class PI2(Learner):
 
     def _delta(self, noise: Tensor, costs: Tensor) -> tuple[Tensor, dict[str, float]]:
         basis = self.dmp.basis
-        S = cost_to_go(self.step_costs(noise, costs, projected=True))  # [R, K, T]
+        c = projection_coefficients(noise, basis)  # [R, K, T, d]: M_t ε_t = c_t g_t
+        S = cost_to_go(self.projected_step_costs(c, costs))  # [R, K, T]
         P = path_integral_weights(S, H)
-        # δθ_t = Σ_k P_k M_t ε_t,k = g_t Σ_k P_k c_t,k, with M_t ε = c g (projection_coefficients).
-        weighted = (P[..., None] * projection_coefficients(noise, basis)).sum(1)  # [R, T, d]
+        # δθ_t = Σ_k P_k M_t ε_t,k = g_t Σ_k P_k c_t,k.
+        weighted = (P[..., None] * c).sum(1)  # [R, T, d]
         per_step = weighted[..., None] * basis[:, None, :]  # [R, T, d, p]
         entropy = -(P * P.clamp_min(1e-300).log()).sum(1).mean()
         return time_average(per_step, self.dmp.kernels), {"learner/weight_entropy": float(entropy)}
