@@ -9,9 +9,13 @@ in its noise.
 
     python experiments/tune.py --task viapoint                # all learners
     python experiments/tune.py --task reach --learners pi2 enac --updates 500
+    python experiments/tune.py --task arm --dof 10 --learners reinforce gpomdp enac \
+        --noises 2 5 10 20 --rates 1e-3 1e-2 1e-1 1 10 --enac-rates 1e-6 1e-5 1e-4 1e-3 1e-2
 
-Writes ``experiments/results/tuning_{task}.md`` (every setting, best first) and prints the best
-setting per learner, to be copied into ``torchpi2/defaults.py``.
+Writes ``experiments/results/tuning_{task}.md`` (``tuning_{task}_{dof}.md`` with ``--dof``; every
+setting, best first) and prints the best setting per learner, to be copied into
+``torchpi2/defaults.py`` (per-DOF rows are keyed ``"{task}:{dof}"``). ``--noises``, ``--rates``
+(REINFORCE, GPOMDP) and ``--enac-rates`` replace the default grids, e.g. to fit a costly task.
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
+import shlex
+import sys
 import time
 from pathlib import Path
 
@@ -26,6 +32,7 @@ import torch
 
 from torchpi2.learners import LEARNERS, GradientLearner, UpdateError
 from torchpi2.tasks import TASKS
+from torchpi2.training import accepted_options
 
 NOISES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0)
 RATES = {
@@ -43,7 +50,10 @@ def score(
     learner_name: str, task_name: str, noise: float, rate: float | None, extra: dict, args
 ) -> dict:
     """Learn with one setting; return its score and summary numbers."""
-    task = TASKS[task_name](**extra.get("task", {}))
+    options = dict(extra.get("task", {}))
+    if args.dof is not None:
+        options["dof"] = args.dof
+    task = TASKS[task_name](**options)
     gen = torch.Generator().manual_seed(args.seed)
     theta = task.initial_theta()
     theta = theta + 0.1 * torch.randn((args.runs, *theta.shape), generator=gen, dtype=theta.dtype)
@@ -77,21 +87,35 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--seed", type=int, default=1000, help="seed (distinct from the figures')")
     parser.add_argument("--out", default="experiments/results")
+    parser.add_argument("--dof", type=int, help="DOFs of the task's robot (passed as dof=)")
+    parser.add_argument("--noises", type=float, nargs="+", help=f"noise grid (default {NOISES})")
+    parser.add_argument("--rates", type=float, nargs="+", help="REINFORCE/GPOMDP rate grid")
+    parser.add_argument("--enac-rates", type=float, nargs="+", help="eNAC learning-rate grid")
     args = parser.parse_args()
+    noises = tuple(args.noises) if args.noises else NOISES
+    grid = dict(RATES)
+    if args.rates:
+        grid.update(reinforce=tuple(args.rates), gpomdp=tuple(args.rates))
+    if args.enac_rates:
+        grid["enac"] = tuple(args.enac_rates)
+    label = args.task if args.dof is None else f"{args.task}_{args.dof}"
+    if args.dof is not None and "dof" not in accepted_options(TASKS[args.task]):
+        parser.error(f"--dof: task {args.task!r} has no choice of DOFs")
+    command = shlex.join(["python", "experiments/tune.py", *sys.argv[1:]])
     if TASKS[args.task].log_reward is None and "power" in args.learners:
         args.learners = [name for name in args.learners if name != "power"]
     rows, best = [], {}
     start = time.perf_counter()
     for name in args.learners:
         cls = LEARNERS[name]
-        rates = RATES.get(name, (None,)) if issubclass(cls, GradientLearner) else (None,)
+        rates = grid.get(name, (None,)) if issubclass(cls, GradientLearner) else (None,)
         extras = [{}]
         if cls.uses_log_reward:
             extras = [
                 {"reuse": k, "task": {"reward_temperature": lam}}
                 for k, lam in itertools.product(POWER["reuse"], POWER["reward_temperature"])
             ]
-        for noise, rate, extra in itertools.product(NOISES, rates, extras):
+        for noise, rate, extra in itertools.product(noises, rates, extras):
             result = score(name, args.task, noise, rate, extra, args)
             rows.append((name, noise, rate, extra, result))
             if result["score"] < best.get(name, (math.inf,))[0]:
@@ -100,11 +124,11 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     lines = [
-        f"# Tuning on `{args.task}`",
+        f"# Tuning on `{args.task}`" + ("" if args.dof is None else f", {args.dof} DOFs"),
         "",
         f"{args.runs} runs × {args.updates} updates × {args.rollouts} roll-outs per setting, "
         f"seed {args.seed}; score = mean log10 noiseless cost over updates and runs (lower is "
-        f"better). `python experiments/tune.py --task {args.task}` took {elapsed:.0f} s.",
+        f"better). `{command}` took {elapsed:.0f} s.",
         "",
         "| learner | noise | learning rate | other | score | final cost | status |",
         "|---|---|---|---|---|---|---|",
@@ -116,8 +140,8 @@ def main() -> None:
             f"| {name} | {noise:g} | {lr} | {other} | {result['score']:.3f} "
             f"| {result['final']:.4g} | {result['status']} |"
         )
-    (out / f"tuning_{args.task}.md").write_text("\n".join(lines) + "\n")
-    print(f"best settings on {args.task} ({elapsed:.0f} s):")
+    (out / f"tuning_{label}.md").write_text("\n".join(lines) + "\n")
+    print(f"best settings on {label} ({elapsed:.0f} s):")
     for name, (value, noise, rate, extra, final) in best.items():
         print(
             f"  {name:10s} noise {noise:g}  learning rate {rate}  {describe(extra)}  "

@@ -1,8 +1,10 @@
 """Tuned settings per learner and task: the one table ``train.py`` and the experiments use.
 
-Chosen by ``experiments/tune.py`` (results in ``experiments/results/tuning_{task}.md``), as the
-paper did: "exploration noise and, when applicable, learning rates were tuned for every
-individual algorithm". PI² is tuned in its noise only, and by default uses the task's noise.
+Chosen by ``experiments/tune.py`` (results in ``experiments/results/tuning_{task}.md``, and
+``tuning_arm_{d}.md`` for the d-DOF arm, whose rows are keyed ``"arm:{d}"``), as the paper did:
+"exploration noise and, when applicable, learning rates were tuned for every individual
+algorithm". PI² is tuned in its noise only, and by default uses the task's noise; on the arm it
+has no row at all, so its settings are the same for every d, as in the paper.
 Noise is the exploration std in θ units; learning rates are in θ² per unit of cost.
 """
 
@@ -19,6 +21,21 @@ TUNED: dict[tuple[str, str], dict[str, Any]] = {
     ("gpomdp", "viapoint"): {"noise": 1.0, "learning_rate": 0.01},
     ("enac", "reach"): {"noise": 2.0, "learning_rate": 0.1},
     ("enac", "viapoint"): {"noise": 1.0, "learning_rate": 0.01},
+    # Section 5.3, the d-DOF arm: gradient learners re-tuned per d ("all gradient algorithms
+    # required readjusting of learning rates for every example"); `arm` alone is 2 DOFs. PI²
+    # has no row: it explores with Arm.default_noise (10) whatever d.
+    ("reinforce", "arm"): {"noise": 2.0, "learning_rate": 0.03},
+    ("reinforce", "arm:2"): {"noise": 2.0, "learning_rate": 0.03},
+    ("reinforce", "arm:10"): {"noise": 2.0, "learning_rate": 0.1},
+    ("reinforce", "arm:50"): {"noise": 2.0, "learning_rate": 0.3},
+    ("gpomdp", "arm"): {"noise": 2.0, "learning_rate": 0.03},
+    ("gpomdp", "arm:2"): {"noise": 2.0, "learning_rate": 0.03},
+    ("gpomdp", "arm:10"): {"noise": 2.0, "learning_rate": 0.1},
+    ("gpomdp", "arm:50"): {"noise": 2.0, "learning_rate": 0.5},
+    ("enac", "arm"): {"noise": 5.0, "learning_rate": 0.001},
+    ("enac", "arm:2"): {"noise": 5.0, "learning_rate": 0.001},
+    ("enac", "arm:10"): {"noise": 2.0, "learning_rate": 0.01},
+    ("enac", "arm:50"): {"noise": 5.0, "learning_rate": 0.01},
     ("power", "viapoint"): {"noise": 20.0, "reuse": 5, "task": {"reward_temperature": 100.0}},
 }
 """(learner, task) → {"noise": σ, "learning_rate": α, "reuse": k, "task": {task options}};

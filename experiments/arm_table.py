@@ -1,0 +1,301 @@
+"""Reproduce the multi-DOF via-point comparison of Section 5.3: its table and Figure 3.
+
+    python experiments/arm_table.py                   # d = 2, 10, 50; 10 runs × 1000 updates
+    python experiments/arm_table.py --dofs 2 10 --updates 300
+
+PI², REINFORCE, GPOMDP (the paper's "PG") and eNAC ("NAC") learn the planar d-DOF arm of
+``torchpi2.tasks.Arm`` (eq. 39) with 15 roll-outs per update and the same number of updates,
+each learner as one batch of ``--runs`` seeded runs. PI² has the same settings for every d (the
+task's noise, no learning rate); the gradient learners use their per-d rows of
+``torchpi2/defaults.py`` (``experiments/tune.py --task arm --dof d``), as the paper re-tuned
+their learning rates for every example.
+
+Writes to ``experiments/results/``:
+
+- ``arm_table.md``: final cost mean ± std per algorithm and d beside the paper's, the ratios
+  between learners (ours and the paper's), roll-outs to get 10× and 100× below the initial cost,
+  the settings and the wall time of each (learner, d);
+- ``arm_{d}_curves.png`` (Figure 3a,c,e: mean ± 1 std noiseless cost against roll-outs, log
+  x-axis) and ``arm_{d}_curves_log.png`` (the same on a log cost axis, geometric statistics);
+- ``arm_{d}_paths.png`` (Figure 3b,d,f: end-effector paths of run 0 of every learner and the
+  initial one, the via-point G, a stroboscopic sketch of the arm along PI²'s path);
+- TensorBoard logs under ``results/tb/arm/``: per learner and d the mean cost against roll-outs
+  (``dof_{d}/cost/{learner}``), the figures, the PI² arm as an image, the table as text.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+
+from torchpi2.learners import UpdateError
+from torchpi2.logging import TensorBoardLogger
+from torchpi2.plots import arm_paths, learning_curves, stroboscopic_arm
+from torchpi2.tasks import THETA_SCALE
+from torchpi2.training import TrainConfig, build_learner, build_task, fill_defaults
+
+LEARNERS = ("pi2", "reinforce", "gpomdp", "enac")
+LABELS = {"pi2": "PI²", "reinforce": "REINFORCE", "gpomdp": "PG (GPOMDP)", "enac": "NAC (eNAC)"}
+DOFS = (2, 10, 50)
+PAPER = {  # Section 5.3: final cost mean ± std, for 2, 10 and 50 DOFs
+    "pi2": ((98000, 5000), (15700, 1300), (2800, 150)),
+    "reinforce": ((125000, 2000), (22000, 700), (19500, 24000)),
+    "gpomdp": ((128000, 2000), (28000, 23000), (27000, 40000)),
+    "enac": ((113000, 10000), (48000, 8000), (22000, 2000)),
+}
+CHOICES = f"""Choices the paper leaves open that set the cost scale (see `torchpi2/tasks/arm.py`):
+
+- **f in eq. 39** is the DMP's acceleration ÿ of each joint (rad/s²), as in the 1-DOF tasks.
+- **No dt multiplier**: the costs are summed over the 50 time steps of 10 ms ("dt was absorbed as
+  a constant multiplier", Table 2); the via-point term 1e8 ‖G − x‖² is added once, at 300 ms.
+- **θ̃ = θ / THETA_SCALE** (THETA_SCALE = α_z β_z = {THETA_SCALE:g}) in the θ penalty
+  0.5 θ̃ᵀθ̃: the forcing term as a fraction of the spring's initial pull, since the raw θ of a
+  movement is in the hundreds; the paper does not say how its θ is scaled.
+- Links of length 1/d (total length 1 m), start stretched along x, goal the semicircle whose
+  last link touches the y-axis; the start θ is the fitted minimum-jerk DMP plus N(0, 0.1²) per
+  run; exploration noise on the most active basis function only, held while it stays active.
+
+These change the absolute cost (ours and the paper's differ by a d-dependent factor), not which
+learner is better: compare the ratios between learners."""
+
+
+def run(name: str, dof: int, runs: int, updates: int, seed: int) -> dict:
+    """Learn the ``dof``-DOF arm with ``name``'s settings; curves, final movement and timing."""
+    config = fill_defaults(
+        TrainConfig(
+            task="arm",
+            learner=name,
+            rollouts=15,
+            runs=runs,
+            seed=seed,
+            updates=updates,
+            progress=False,
+            task_options={"dof": dof},
+        )
+    )
+    task = build_task(config)
+    gen = torch.Generator().manual_seed(seed)
+    learner = build_learner(config, task, gen)
+    history, rollouts, failed = [learner.evaluate(task)], [0], None
+    start = time.perf_counter()
+    for _ in range(updates):
+        try:
+            metrics = learner.step(task, gen)
+        except UpdateError as err:  # keep the curve up to the last good update
+            failed = f"update {learner.updates + 1}: {err}"
+            break
+        history.append(metrics["cost"])
+        rollouts.append(learner.rollouts_done)
+    elapsed = time.perf_counter() - start
+    with torch.no_grad():
+        final = task.rollout(learner.theta[0][None])
+        initial = task.rollout(task.initial_theta()[None])
+    return {
+        "config": config,
+        "costs": torch.stack(history).numpy(),  # [U + 1, R]
+        "rollouts": np.array(rollouts),
+        "final": final,
+        "initial": initial,
+        "task": task,
+        "seconds": elapsed,
+        "failed": failed,
+    }
+
+
+def arm_polyline(task, rollout) -> torch.Tensor:
+    """``[T + 1, L, 2]`` link origins along a roll-out, the start first."""
+    with torch.no_grad():
+        return task.link_positions(torch.cat([task.dmp.y0[None], rollout.position]))
+
+
+def paths_figure(dof: int, results: dict):
+    """Figure 3b,d,f: end-effector paths of every learner (run 0), the initial one, G, and the
+    stroboscopic arm along PI²'s path."""
+    task = next(iter(results.values()))["task"]
+    arms = {"Initial": arm_polyline(task, next(iter(results.values()))["initial"])}
+    arms.update({LABELS[n]: arm_polyline(task, r["final"]) for n, r in results.items()})
+    return arm_paths(
+        {label: a[:, -1] for label, a in arms.items()},
+        via=tuple(float(v) for v in task.via),
+        arm=arms.get(LABELS["pi2"]),
+        title=f"{dof} DOF: end-effector paths after learning",
+    )
+
+
+def arm_image(dof: int, results: dict) -> np.ndarray:
+    """The stroboscopic sketch of PI²'s final movement as an ``[H, W, 3]`` uint8 image."""
+    task = results["pi2"]["task"]
+    arm = arm_polyline(task, results["pi2"]["final"])
+    fig, ax = plt.subplots(figsize=(4.5, 4.0), dpi=80, constrained_layout=True)
+    stroboscopic_arm(ax, arm)
+    ax.plot(*arm[:, -1].numpy().T, lw=2, label="PI² end-effector")
+    via = task.via.numpy()
+    ax.plot([via[0]], [via[1]], "ko")
+    ax.annotate("G", tuple(via), textcoords="offset points", xytext=(6, 4))
+    ax.set_aspect("equal")
+    ax.set(xlabel="x [m]", ylabel="y [m]", title=f"{dof}-DOF arm, PI² after learning")
+    ax.legend(loc="lower left")
+    fig.canvas.draw()
+    image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    plt.close(fig)
+    return image
+
+
+def rollouts_to(costs: np.ndarray, rollouts: np.ndarray, factor: float) -> str:
+    """Roll-outs until the mean cost first falls ``factor``× below its start ("—" if never)."""
+    mean = costs.mean(1)
+    hit = np.nonzero(mean <= mean[0] / factor)[0]
+    return "—" if hit.size == 0 else str(int(rollouts[hit[0]]))
+
+
+def fmt(mean: float, std: float) -> str:
+    return f"{mean:.3g} ± {std:.2g}"
+
+
+def table(all_results: dict[int, dict], args) -> str:
+    """The markdown report."""
+    dofs = list(all_results)
+    learners = list(next(iter(all_results.values())))
+    paper_col = {d: DOFS.index(d) for d in dofs if d in DOFS}
+    final = {
+        (n, d): (float(r["costs"][-1].mean()), float(r["costs"][-1].std()))
+        for d, res in all_results.items()
+        for n, r in res.items()
+    }
+    head = "| algorithm | " + " | ".join(f"{d} DOFs (ours) | {d} DOFs (paper)" for d in dofs) + " |"
+    rule = "|---|" + "---|---|" * len(dofs)
+    lines = [
+        "## Multi-DOF via-point task (Section 5.3): final cost",
+        "",
+        f"{args.runs} runs per learner and d, {args.updates} updates × 15 roll-outs "
+        f"({15 * args.updates} roll-outs per run), seed {args.seed}; noiseless cost of the "
+        "final θ, mean ± std over runs; `python experiments/arm_table.py`.",
+        "",
+        head,
+        rule,
+    ]
+    for n in learners:
+        cells = []
+        for d in dofs:
+            paper = PAPER[n][paper_col[d]] if d in paper_col else None
+            cells += [fmt(*final[n, d]), fmt(*paper) if paper else "—"]
+        lines.append(f"| {LABELS[n]} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "### Ratios: each learner's final cost / PI²'s",
+        "",
+        "The absolute scale depends on choices the paper leaves open (below); the ratios do not.",
+        "",
+        head,
+        rule,
+    ]
+    for n in learners:
+        cells = []
+        for d in dofs:
+            ours = final[n, d][0] / final["pi2", d][0]
+            paper = PAPER[n][paper_col[d]][0] / PAPER["pi2"][paper_col[d]][0]
+            cells += [f"{ours:.2f}", f"{paper:.2f}" if d in paper_col else "—"]
+        lines.append(f"| {LABELS[n]} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "### Across d: each learner's final cost at d / at 2 DOFs",
+        "",
+        head,
+        rule,
+    ]
+    base = dofs[0]
+    for n in learners:
+        cells = []
+        for d in dofs:
+            ours = final[n, d][0] / final[n, base][0]
+            paper = PAPER[n][paper_col[d]][0] / PAPER[n][paper_col[base]][0]
+            cells += [f"{ours:.3g}", f"{paper:.3g}"]
+        lines.append(f"| {LABELS[n]} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "### Speed, settings and wall time",
+        "",
+        "Roll-outs (per run) until the mean cost first falls 10× / 100× below its initial value "
+        "(— never); noise in θ units; wall time of the batch of runs on this machine's CPU.",
+        "",
+        "| d | algorithm | noise | learning rate | initial cost | roll-outs to 10× lower "
+        "| to 100× lower | final cost | wall time |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for d, res in all_results.items():
+        for n, r in res.items():
+            c, lr = r["config"], r["config"].learning_rate
+            note = f" (stopped at {r['failed']})" if r["failed"] else ""
+            lines.append(
+                f"| {d} | {LABELS[n]} | {c.noise:g} | {'—' if lr is None else f'{lr:g}'} "
+                f"| {r['costs'][0].mean():.3g} "
+                f"| {rollouts_to(r['costs'], r['rollouts'], 10)} "
+                f"| {rollouts_to(r['costs'], r['rollouts'], 100)} "
+                f"| {fmt(*final[n, d])}{note} | {r['seconds']:.1f} s |"
+            )
+    lines += ["", CHOICES, ""]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dofs", type=int, nargs="+", default=list(DOFS))
+    parser.add_argument("--learners", nargs="+", choices=LEARNERS, default=list(LEARNERS))
+    parser.add_argument("--runs", type=int, default=10)
+    parser.add_argument("--updates", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="experiments/results")
+    args = parser.parse_args()
+    if "pi2" not in args.learners:
+        parser.error("--learners: the table is relative to PI², include pi2")
+    args.learners = ["pi2", *(n for n in args.learners if n != "pi2")]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tb_dir = out / "tb" / "arm"
+    for old in tb_dir.glob("events.out.tfevents.*"):  # one run's logs, not an accumulation
+        old.unlink()
+    board = TensorBoardLogger(tb_dir)
+    all_results: dict[int, dict] = {}
+    for d in args.dofs:
+        results = {}
+        for name in args.learners:
+            results[name] = r = run(name, d, args.runs, args.updates, args.seed)
+            status = f", stopped at {r['failed']}" if r["failed"] else ""
+            print(
+                f"{d:2d} DOFs {name:10s} noise {r['config'].noise:g} "
+                f"lr {r['config'].learning_rate}: {r['costs'][0].mean():.4g} → "
+                f"{fmt(r['costs'][-1].mean(), r['costs'][-1].std())} "
+                f"in {r['seconds']:.1f} s{status}",
+                flush=True,
+            )
+            for step, value in zip(r["rollouts"], r["costs"].mean(1), strict=True):
+                board.log_scalars({f"dof_{d}/cost/{name}": float(value)}, int(step))
+        all_results[d] = results
+        title = f"Figure 3: {d}-DOF arm, 15 roll-outs per update"
+        curves = {LABELS[n]: (r["rollouts"], r["costs"]) for n, r in results.items()}
+        learning_curves(curves, title=title).savefig(out / f"arm_{d}_curves.png", dpi=80)
+        learning_curves(curves, title=title, log_y=True).savefig(
+            out / f"arm_{d}_curves_log.png", dpi=80
+        )
+        paths_figure(d, results).savefig(out / f"arm_{d}_paths.png", dpi=80)
+        plt.close("all")
+        board.log_figure(f"dof_{d}/learning_curves", learning_curves(curves, title=title), 0)
+        board.log_figure(
+            f"dof_{d}/learning_curves_log", learning_curves(curves, title=title, log_y=True), 0
+        )
+        board.log_figure(f"dof_{d}/paths", paths_figure(d, results), 0)
+        board.log_image(f"dof_{d}/arm_pi2", arm_image(d, results), 0)
+    report = table(all_results, args)
+    board.log_text("results", report)
+    board.close()
+    (out / "arm_table.md").write_text(report)
+    print(report)
+
+
+if __name__ == "__main__":
+    main()

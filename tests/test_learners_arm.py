@@ -1,0 +1,69 @@
+"""Every learner lowers the 10-DOF arm's cost within a stated budget, with its tuned defaults.
+
+The budget: 300 updates of 15 roll-outs (4500 roll-outs per run) bring every one of 3 seeded
+runs 100× below its initial noiseless cost (6e6). Measured with seed 0, updates until a run is
+first 100× lower: PI² 187-197 (the slowest: its long plateau before the via-point is reached,
+see experiments/results/arm_10_curves_log.png), REINFORCE and GPOMDP 18-21, eNAC 43-53; after
+300 updates every run is 750-2000× lower. About 2 s per learner.
+"""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from torchpi2.defaults import TUNED, tuned
+from torchpi2.tasks import Arm
+from torchpi2.training import TrainConfig, build_learner, build_task, fill_defaults
+
+DOF = 10
+RUNS = 3
+UPDATES = 300
+FACTOR = 100.0
+LEARNERS = ("pi2", "reinforce", "gpomdp", "enac")
+
+
+def learn(name: str, dof: int = DOF) -> tuple[torch.Tensor, TrainConfig]:
+    """Noiseless costs ``[UPDATES + 1, RUNS]`` of ``name`` on the ``dof``-DOF arm, built as
+    ``train.py --task arm --dof {dof}`` builds it (tuned defaults, seed 0)."""
+    config = fill_defaults(
+        TrainConfig(
+            task="arm",
+            learner=name,
+            runs=RUNS,
+            updates=UPDATES,
+            rollouts=15,
+            seed=0,
+            progress=False,
+            task_options={"dof": dof},
+        )
+    )
+    task = build_task(config)
+    gen = torch.Generator().manual_seed(config.seed)
+    learner = build_learner(config, task, gen)
+    return learner.learn(task, UPDATES, gen), config
+
+
+@pytest.mark.parametrize("name", LEARNERS)
+def test_every_learner_lowers_the_10_dof_cost(name: str) -> None:
+    costs, _ = learn(name)
+    assert bool(torch.isfinite(costs).all())
+    ratio = costs[-1] / costs[0]
+    assert bool((ratio < 1 / FACTOR).all()), (
+        f"{name}: final / initial cost per run {ratio.tolist()} after {UPDATES} updates, "
+        f"budget {1 / FACTOR:g}"
+    )
+
+
+def test_tuned_rows_per_dof() -> None:
+    """Gradient learners have a row per d (the plain ``arm`` row is the 2-DOF one); PI² has
+    none, so it explores with the task's noise whatever d."""
+    for name in ("reinforce", "gpomdp", "enac"):
+        for dof in (2, 10, 50):
+            row = tuned(name, "arm", dof)
+            assert row["noise"] > 0 and row["learning_rate"] > 0
+        assert TUNED[(name, "arm")] == TUNED[(name, "arm:2")]
+    assert not any(learner == "pi2" and task.startswith("arm") for learner, task in TUNED)
+    for dof in (2, 10, 50):
+        config = fill_defaults(TrainConfig(task="arm", learner="pi2", task_options={"dof": dof}))
+        assert config.noise == Arm.default_noise == 10.0 and config.learning_rate is None
