@@ -157,3 +157,22 @@ def test_state_dict_round_trip_continues_identically():
     assert torch.equal(a.theta, b.theta)
     with pytest.raises(ValueError, match="theta"):
         make_learner().load_state_dict({**state, "theta": torch.zeros(5, 1, 10)})
+
+
+def test_linear_annealing_of_the_noise():
+    learner = make_learner(anneal_updates=10, anneal_min=0.2)
+    gen = torch.Generator().manual_seed(0)
+    objective = lambda params: learner.dmp.rollout(params).position.square().sum(-1)  # noqa: E731
+    stds = []
+    for _ in range(12):
+        stds.append(float(learner.current_std()[0]))
+        learner.step(objective, gen)
+    assert stds[:3] == pytest.approx([10.0, 9.0, 8.0])
+    assert stds[8:] == pytest.approx([2.0, 2.0, 2.0, 2.0])  # floor at anneal_min × 10
+
+
+def test_task_default_reuse_is_dropped_for_on_policy_learners():
+    from torchpi2.training import TrainConfig, fill_defaults
+
+    assert fill_defaults(TrainConfig(task="dog", learner="pi2")).reuse == 5
+    assert fill_defaults(TrainConfig(task="dog", learner="reinforce", learning_rate=1.0)).reuse == 0

@@ -171,7 +171,7 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
         updates=task_cls.default_updates if config.updates is None else config.updates,
         rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
         noise=table.get("noise", task_cls.default_noise) if config.noise is None else config.noise,
-        reuse=int(table.get("reuse", task_cls.default_reuse))
+        reuse=int(table.get("reuse", task_cls.default_reuse if learner_cls.supports_reuse else 0))
         if config.reuse is None
         else config.reuse,
         learning_rate=table.get("learning_rate")
