@@ -9,6 +9,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pytest
 import torch
+from conftest import pi2_for
 
 from torchpi2 import PI2
 from torchpi2.dmp import Rollout
@@ -28,16 +29,7 @@ def arms() -> dict[int, Arm]:
 def learn(task: Arm, updates: int, runs: int = 5, seed: int = 0) -> tuple[PI2, torch.Tensor]:
     """PI² with the task's defaults from θ + N(0, 0.1²) per run, as train.py builds it; the
     learner and its noiseless costs ``[updates + 1, runs]``."""
-    gen = torch.Generator().manual_seed(seed)
-    theta = task.initial_theta()
-    theta = theta + 0.1 * torch.randn(runs, *theta.shape, generator=gen, dtype=theta.dtype)
-    learner = PI2(
-        task.dmp,
-        theta,
-        rollouts=task.default_rollouts,
-        noise_std=task.default_noise,
-        control_weight=task.control_weight,
-    )
+    learner, gen = pi2_for(task, runs, seed)
     return learner, learner.learn(task, updates, gen)
 
 

@@ -6,8 +6,9 @@ from pathlib import Path
 
 import pytest
 import torch
+from conftest import pi2_for
 
-from torchpi2 import PI2, TASKS, quadruped
+from torchpi2 import TASKS, quadruped
 from torchpi2.kinematics import KinematicChain, inverse_kinematics
 from torchpi2.physics import URDF_PATH
 from torchpi2.tasks.base import THETA_SCALE
@@ -181,16 +182,8 @@ def test_falling_into_the_gap_costs_more_than_the_seed(task):
 
 
 def test_short_pi2_run_improves_the_jump(task):
-    gen = torch.Generator().manual_seed(0)
-    theta = task.initial_theta() + 0.1 * torch.randn(4, 12, 50, generator=gen, dtype=torch.float64)
-    learner = PI2(
-        task.dmp,
-        theta,
-        rollouts=task.default_rollouts,
-        reuse=task.default_reuse,
-        noise_std=task.default_noise,
-        control_weight=task.control_weight,
-    )
+    learner, gen = pi2_for(task, runs=4)
+    theta = learner.theta.clone()
     costs = learner.learn(task, 6, gen)  # 10 + 5 × 5 = 35 trials
     assert learner.rollouts_done == 35
     # Measured on seeds 0-2: cost × 0.87-0.91, distance + 2.0-2.9 cm on average.

@@ -2,22 +2,13 @@
 
 import pytest
 import torch
+from conftest import pi2_for
 
-from torchpi2 import PI2, Reach, ViaPoint
+from torchpi2 import Reach, ViaPoint
 
 
 def run(task, updates, seed=0, runs=5):
-    gen = torch.Generator().manual_seed(seed)
-    theta = task.initial_theta() + 0.1 * torch.randn(
-        runs, *task.dmp.y0.shape, task.dmp.n_basis, generator=gen, dtype=torch.float64
-    )
-    learner = PI2(
-        task.dmp,
-        theta,
-        rollouts=15,
-        noise_std=task.default_noise,
-        control_weight=task.control_weight,
-    )
+    learner, gen = pi2_for(task, runs, seed)
     return learner, learner.learn(task, updates, gen)
 
 
