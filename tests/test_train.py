@@ -107,6 +107,12 @@ def test_interrupted_run_resumes_to_the_same_theta(tmp_path):
         (["--device", "cuda:7"], "CUDA is not available"),
         (["--resume", "missing.pt"], "checkpoint 'missing.pt' not found"),
         (["--task", "reach", "--dof", "3"], "task 'reach' does not take --dof"),
+        (["--fisher", "full"], "learner 'pi2' does not take --fisher"),
+        (["--task", "reach", "--learner", "power"], "power needs a task whose reward"),
+        (["--task", "dog", "--learner", "gpomdp"], "no tuned learning rate for gpomdp on dog"),
+        (["--learner", "enac", "--rollouts", "5"], "enac needs at least 11 roll-outs"),
+        (["--dtype", "float16"], "invalid choice: 'float16'"),
+        (["--init-std", "-1"], "--init-std: must be zero or a positive number, got -1"),
         (["--reuse", "15"], "reuse must be in [0, rollouts), got 15 with rollouts=15"),
     ],
 )
@@ -153,3 +159,26 @@ def test_nan_cost_stops_with_checkpoint_of_last_good_theta(tmp_path, monkeypatch
     assert state["learner"]["updates"] == 2
     (run_dir,) = [p for p in tmp_path.iterdir() if p.is_dir()]
     assert len(json.loads((run_dir / "summary.json").read_text())["costs"]) == 3
+
+
+def test_float32_constant_exploration_annealed_run(tmp_path, train_cli):
+    out = train_cli(
+        "--dtype", "float32", "--exploration", "constant", "--anneal", "--init-std", "0",
+        "--updates", "20", "--logdir", str(tmp_path), "--no-progress",
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    (run_dir,) = tmp_path.iterdir()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    config = summary["config"]
+    assert (config["dtype"], config["exploration"], config["anneal"]) == (
+        "float32",
+        "constant",
+        True,
+    )
+    assert summary["final_cost"] < 0.9 * summary["initial_cost"]
+    events = EventAccumulator(str(run_dir))
+    events.Reload()
+    stds = [e.value for e in events.Scalars("charts/noise_std")]
+    # Linear from the tuned 10 towards 0 over the 20 updates, floored at 10 %.
+    assert stds[0] == pytest.approx(10.0) and stds[10] == pytest.approx(5.0)
+    assert stds[-1] == pytest.approx(1.0)
