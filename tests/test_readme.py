@@ -31,3 +31,14 @@ def test_torch_requirement_admits_the_local_wheel():
     version = (2, 13, 0)
     as_tuple = lambda v: tuple(int(x) for x in v.split("."))  # noqa: E731
     assert as_tuple(lower) <= version < as_tuple(upper)
+
+
+def test_readme_python_example_runs_and_learns():
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"## Use from Python.*?```python\n(.*?)```", text, re.S).group(1)
+    namespace: dict = {}
+    exec(compile(block, "README.md", "exec"), namespace)
+    costs = namespace["costs"]
+    assert costs.shape == (51, 10)
+    assert float(costs[-1].mean()) < float(costs[0].mean()) / 100
+    assert "charts/noise_std" in namespace["metrics"]
