@@ -84,14 +84,19 @@ def build_task(config: TrainConfig) -> Task:
         raise TrainingError(f"unknown dtype {config.dtype!r}; choose from {', '.join(DTYPES)}")
     device = resolve_device(config.device)
     task_cls = TASKS[config.task]
-    unknown = set(config.task_options) - accepted_options(task_cls)
-    if unknown:
-        flags = ", ".join("--" + name.replace("_", "-") for name in sorted(unknown))
-        raise TrainingError(f"task {config.task!r} does not take {flags}")
+    check_options(f"task {config.task!r}", task_cls, config.task_options)
     try:
         return task_cls(**config.task_options, dtype=DTYPES[config.dtype], device=device)
     except (TypeError, ValueError, OSError) as err:
         raise TrainingError(f"task {config.task!r}: {err}") from err
+
+
+def check_options(what: str, cls: type, options: dict[str, Any]) -> None:
+    """Refuse options ``cls(...)`` does not accept, naming them as the flags that set them."""
+    unknown = set(options) - accepted_options(cls)
+    if unknown:
+        flags = ", ".join("--" + name.replace("_", "-") for name in sorted(unknown))
+        raise TrainingError(f"{what} does not take {flags}")
 
 
 def accepted_options(cls: type) -> set[str]:
@@ -133,10 +138,7 @@ def build_learner(config: TrainConfig, task: Task, generator: torch.Generator) -
         options["learning_rate"] = config.learning_rate
     if cls.uses_log_reward:
         options["log_reward"] = task.log_reward
-    unknown = set(options) - accepted_options(cls)
-    if unknown:
-        flags = ", ".join("--" + name.replace("_", "-") for name in sorted(unknown))
-        raise TrainingError(f"learner {config.learner!r} does not take {flags}")
+    check_options(f"learner {config.learner!r}", cls, options)
     try:
         return cls(
             task.dmp,
