@@ -228,8 +228,9 @@ class Learner(ABC):
             kept_params, kept_q = self._kept
             noise = torch.cat([kept_params - self.theta[:, None, None], noise], dim=1)
             q = torch.cat([kept_q, q], dim=1)
-        totals = self.step_costs(noise, q).sum(-1)  # [R, K] cost of each roll-out as run
-        delta, metrics = self._delta(noise, q)
+        step = self.step_costs(noise, q)  # [R, K, T] immediate cost of each roll-out as run
+        totals = step.sum(-1)  # [R, K]
+        delta, metrics = self._delta(noise, q, step)
         if self.reuse:
             best = totals.argsort(dim=1)[:, : self.reuse]
             pick = best[:, :, None, None, None].expand(-1, -1, *noise.shape[2:])
@@ -250,12 +251,16 @@ class Learner(ABC):
         return metrics
 
     @abstractmethod
-    def _delta(self, noise: Tensor, costs: Tensor) -> tuple[Tensor, dict[str, float]]:
+    def _delta(
+        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+    ) -> tuple[Tensor, dict[str, float]]:
         """One parameter update.
 
         Args:
             noise: ``[R, K, T, d, p]`` ε of every roll-out relative to the current θ.
             costs: ``[R, K, T]`` their state costs q.
+            step_costs: ``[R, K, T]`` their immediate costs r = q + control cost of θ + ε
+                (:meth:`step_costs`, computed once per update).
 
         Returns:
             ``[R, d, p]`` update δθ and learner-specific metrics.

@@ -50,11 +50,19 @@ class GradientLearner(Learner):
         self.learning_rate = float(learning_rate)
 
     @abstractmethod
-    def gradient(self, noise: Tensor, costs: Tensor) -> Tensor:
-        """``[R, d, p]`` estimate of the gradient of the expected cost from one batch."""
+    def gradient(self, noise: Tensor, step_costs: Tensor) -> Tensor:
+        """``[R, d, p]`` estimate of the gradient of the expected cost from one batch.
 
-    def _delta(self, noise: Tensor, costs: Tensor) -> tuple[Tensor, dict[str, float]]:
-        grad = self.gradient(noise, costs)
+        Args:
+            noise: ``[R, K, T, d, p]`` exploration of the roll-outs.
+            step_costs: ``[R, K, T]`` their immediate costs r_t, control cost of θ + ε included
+                (:meth:`~torchpi2.learners.base.Learner.step_costs`); J = Σ_t r_t.
+        """
+
+    def _delta(
+        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+    ) -> tuple[Tensor, dict[str, float]]:
+        grad = self.gradient(noise, step_costs)
         if not bool(torch.isfinite(grad).all()):
             raise UpdateError(f"{self.name} gradient estimate is not finite; theta left unchanged")
         norm = grad.flatten(1).norm(dim=1).mean()
@@ -62,10 +70,6 @@ class GradientLearner(Learner):
             "learner/gradient_norm": float(norm),
             "learner/step_size": float(self.learning_rate * norm),
         }
-
-    def returns(self, noise: Tensor, costs: Tensor) -> Tensor:
-        """``[R, K]`` total cost J of each roll-out, control cost of θ + ε included."""
-        return self.step_costs(noise, costs).sum(-1)
 
     def hparams(self) -> dict[str, float | int | str]:
         return {**super().hparams(), "learning_rate": self.learning_rate}

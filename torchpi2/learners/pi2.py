@@ -59,7 +59,9 @@ class PI2(Learner):
 
     name: ClassVar[str] = "pi2"
 
-    def _delta(self, noise: Tensor, costs: Tensor) -> tuple[Tensor, dict[str, float]]:
+    def _delta(
+        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+    ) -> tuple[Tensor, dict[str, float]]:
         basis = self.dmp.basis
         c = projection_coefficients(noise, basis)  # [R, K, T, d]: M_t ε_t = c_t g_t
         S = cost_to_go(self.projected_step_costs(c, costs))  # [R, K, T]

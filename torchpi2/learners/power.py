@@ -47,7 +47,9 @@ class PoWER(Learner):
         super().__init__(dmp, theta, **kwargs)
         self.log_reward = log_reward
 
-    def _delta(self, noise: Tensor, costs: Tensor) -> tuple[Tensor, dict[str, float]]:
+    def _delta(
+        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+    ) -> tuple[Tensor, dict[str, float]]:
         basis = self.dmp.basis  # [T, p]
         log_r = self.log_reward(costs)  # [R, K, T]
         top = log_r.flatten(1).max(1).values[:, None, None]
