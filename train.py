@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Callable
 from typing import NoReturn
 
 from torchpi2.learners import LEARNERS
@@ -47,6 +48,30 @@ def non_negative_float(text: str) -> float:
     if not (value >= 0 and math.isfinite(value)):
         raise argparse.ArgumentTypeError(f"must be zero or a positive number, got {text}")
     return value
+
+
+def numbers(*lengths: int) -> Callable[[str], float | tuple[float, ...]]:
+    """Parser of comma-separated finite numbers, as many as one of ``lengths`` (any number if
+    none is given); a single number is returned as a float, several as a tuple."""
+
+    def parse(text: str) -> float | tuple[float, ...]:
+        parts = [part.strip() for part in text.split(",")]
+        try:
+            values = tuple(float(part) for part in parts)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected comma-separated numbers, got {text!r}"
+            ) from None
+        if not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"must be finite numbers, got {text!r}")
+        if lengths and len(values) not in lengths:
+            want = " or ".join(str(n) for n in lengths).replace(" or ", ", ", len(lengths) - 2)
+            raise argparse.ArgumentTypeError(
+                f"expected {want} numbers, got {len(values)}: {text!r}"
+            )
+        return values[0] if len(values) == 1 and 1 in lengths else values
+
+    return parse
 
 
 class Parser(argparse.ArgumentParser):
@@ -115,6 +140,42 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--urdf", metavar="PATH", help="robot description for tasks that use a URDF")
     p.add_argument(
+        "--ee",
+        metavar="LINK",
+        help="arm: end-effector link of the URDF; its movable joints from the root are the DOFs "
+        "(default: the link 'ee')",
+    )
+    p.add_argument(
+        "--via",
+        type=numbers(1, 2, 3),
+        metavar="X[,Y[,Z]]",
+        help="via-point G: X for viapoint; X,Y,Z in the robot's root frame for arm (X,Y for an "
+        "arm in the x-y plane); default: the task's",
+    )
+    p.add_argument(
+        "--via-time", type=positive_float, metavar="SECONDS", help="when to pass through G"
+    )
+    p.add_argument(
+        "--start-joints",
+        type=numbers(),
+        metavar="Q1,...,Qd",
+        help="arm: start posture, within the joint limits (default: zeros clamped into them)",
+    )
+    p.add_argument(
+        "--goal-joints",
+        type=numbers(),
+        metavar="Q1,...,Qd",
+        help="arm: goal posture, within the joint limits. Joint positions outside the URDF's "
+        "limits are penalised in the cost (not clamped); continuous joints have none",
+    )
+    p.add_argument(
+        "--goal-xyz",
+        type=numbers(3),
+        metavar="X,Y,Z",
+        help="arm: goal of the end-effector, solved by inverse kinematics from the start posture "
+        "(default: the planar semicircle, clamped into the limits)",
+    )
+    p.add_argument(
         "--init-std",
         type=non_negative_float,
         default=0.1,
@@ -156,7 +217,16 @@ def main(argv: list[str] | None = None) -> int:
         learner_options={} if args.fisher is None else {"fisher": args.fisher},
         task_options={
             key: value
-            for key, value in (("dof", args.dof), ("urdf", args.urdf))
+            for key, value in (
+                ("dof", args.dof),
+                ("urdf", args.urdf),
+                ("ee", args.ee),
+                ("via", args.via),
+                ("via_time", args.via_time),
+                ("start_joints", args.start_joints),
+                ("goal_joints", args.goal_joints),
+                ("goal_xyz", args.goal_xyz),
+            )
             if value is not None
         },
     )

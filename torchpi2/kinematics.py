@@ -205,6 +205,21 @@ def load_urdf(path: str | os.PathLike[str], *, build_scene_graph: bool = False) 
     return urdf
 
 
+def _branch_to(frame: pk.frame.Frame, tip: str) -> pk.frame.Frame | None:
+    """Copy of the frame tree below ``frame`` with only the path to ``tip`` (``None`` if ``tip``
+    is not below ``frame``); frames are shallow copies, their links and joints shared."""
+    if frame.name == tip:
+        children = []
+    else:
+        below = (_branch_to(child, tip) for child in frame.children)
+        children = [b for b in below if b is not None][:1]
+        if not children:
+            return None
+    kept = copy.copy(frame)
+    kept.children = children
+    return kept
+
+
 class KinematicChain:
     """Positions of chosen links of a URDF robot, batched and differentiable.
 
@@ -218,6 +233,9 @@ class KinematicChain:
             (e.g. ``["ee"]`` or four feet and ``"nose"``).
         root: link to use as the root: only the joints below it are actuated and positions are
             expressed in its frame. Default: the root link of the URDF.
+        tip: keep only the links from the root to this link (a serial chain): branches off that
+            path (fingers, sensors) and the links below ``tip`` are dropped, so their joints are
+            not actuated (they do not move ``tip``). Every requested frame must be on the path.
         dtype: floating dtype of the chain; every ``q`` must have it.
         device: device of the chain; every ``q`` must be on it.
 
@@ -234,6 +252,7 @@ class KinematicChain:
         frames: Sequence[str],
         root: str | None = None,
         *,
+        tip: str | None = None,
         dtype: torch.dtype = torch.float64,
         device: str | torch.device = "cpu",
     ) -> None:
@@ -279,6 +298,16 @@ class KinematicChain:
             raise _fail(
                 self.path, f"requested frame(s) {_names(not_below)} are not below root {root!r}"
             )
+        if tip is not None:
+            if tip not in chain.frame_to_idx:
+                raise _fail(self.path, f"tip {tip!r} is not below root {root or urdf_root!r}")
+            chain = pk.Chain(_branch_to(chain._root, tip))
+            off_path = [f for f in frames if f not in chain.frame_to_idx]
+            if off_path:
+                raise _fail(
+                    self.path,
+                    f"requested frame(s) {_names(off_path)} are not on the path to tip {tip!r}",
+                )
         self.chain: pk.Chain = chain.to(dtype=dtype, device=device)
         self.frames: tuple[str, ...] = tuple(frames)
         self.root: str = root if root is not None else urdf_root

@@ -131,3 +131,44 @@ def arm_paths(
     ax.set(xlabel="x [m]", ylabel="y [m]", title=title)
     ax.legend(loc="lower left")
     return fig
+
+
+def arm_paths_3d(
+    paths: Mapping[str, Tensor | np.ndarray],
+    via: Sequence[float] | None = None,
+    goal: Sequence[float] | None = None,
+    arm: Tensor | np.ndarray | None = None,
+    title: str = "",
+    every: int = 5,
+) -> Figure:
+    """End-effector paths in 3-D as three orthogonal projections (x-y, x-z, y-z), with the
+    via-point G, the goal and a stroboscopic sketch of the arm in each.
+
+    Args:
+        paths: label → end-effector ``[T, 3]`` (x, y, z) over time, e.g. initial vs now.
+        via: the via-point ``(x, y, z)``, drawn as a black dot labelled G.
+        goal: the end-effector at the goal posture ``(x, y, z)``, a black cross.
+        arm: ``[T, L, 3]`` link origins for the stroboscopic sketch (see
+            :func:`stroboscopic_arm`), usually of the last path.
+        title: figure title.
+        every: time steps between the arm's snapshots.
+    """
+    fig, axes = plt.subplots(1, 3, figsize=(12, 4.2), constrained_layout=True)
+    pts = None if arm is None else (arm.detach().cpu().numpy() if isinstance(arm, Tensor) else arm)
+    for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2)), strict=True):
+        if pts is not None:
+            stroboscopic_arm(ax, np.asarray(pts)[..., [i, j]], every)
+        for label, path in paths.items():
+            xyz = path.detach().cpu().numpy() if isinstance(path, Tensor) else np.asarray(path)
+            ax.plot(xyz[:, i], xyz[:, j], lw=2, label=label, zorder=2)
+        if via is not None:
+            ax.plot([via[i]], [via[j]], "ko", zorder=4)
+            ax.annotate("G", (via[i], via[j]), textcoords="offset points", xytext=(6, 4))
+        if goal is not None:
+            ax.plot([goal[i]], [goal[j]], "kx", ms=8, zorder=4, label="goal")
+        ax.set_aspect("equal", adjustable="datalim")
+        names = "xyz"
+        ax.set(xlabel=f"{names[i]} [m]", ylabel=f"{names[j]} [m]")
+    axes[0].legend(loc="best", fontsize="small")
+    fig.suptitle(title)
+    return fig

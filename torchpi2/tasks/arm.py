@@ -16,16 +16,25 @@ with f the DMP acceleration ÿ (as in the 1-DOF tasks, see :mod:`torchpi2.tasks.
 The end-effector comes from forward kinematics of the robot's URDF (frame ``ee``), computed only
 at the via-point's time step for the cost; the whole path and the links (for the figures) only
 on request.
+
+Any serial chain in 3-D works the same way ("your own robot"): name its tool link (``ee``), give
+G in 3-D (``via``), a start posture and a goal in joint space or as a point that inverse
+kinematics reaches (``goal_xyz``). The DOFs are the movable joints on the path from the root to
+the end-effector; other branches (fingers, sensors) do not move it and are left out. Joint
+limits of the URDF are penalised: ``limit_weight`` Σ_i e²_i,t per time step, with e the distance
+of joint i outside [lower, upper] (zero inside them; continuous joints have no limits). The
+roll-out itself is not clamped, so the learner sees what it asked for and what that costs.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from functools import cached_property
+from collections.abc import Mapping, Sequence
+from functools import cached_property, reduce
 from pathlib import Path
 from typing import TYPE_CHECKING, ClassVar
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -35,6 +44,7 @@ from torchpi2.tasks.base import Task, theta_weight
 if TYPE_CHECKING:
     import os
 
+    import yourdfpy
     from matplotlib.figure import Figure
 
     from torchpi2.kinematics import KinematicChain
@@ -61,11 +71,15 @@ def semicircle_goal(dof: int) -> list[float]:
     return [math.pi / (2 * dof)] + [math.pi / dof] * (dof - 1)
 
 
-def _serial_links(chain: KinematicChain, tip: str) -> tuple[list[str], list[str]]:
+IK_TOLERANCE = 1e-4
+"""Largest inverse-kinematics residual [m] at which ``goal_xyz`` counts as reached."""
+
+
+def _serial_links(urdf: yourdfpy.URDF, tip: str) -> tuple[list[str], list[str]]:
     """Links from the root to ``tip`` and the movable joints between them, root first."""
-    by_child = {j.child: j for j in chain.urdf.robot.joints}
+    by_child = {j.child: j for j in urdf.robot.joints}
     links, joints = [tip], []
-    while links[-1] != chain.root:
+    while links[-1] in by_child:
         joint = by_child[links[-1]]
         if joint.type != "fixed":
             joints.append(joint.name)
@@ -73,28 +87,111 @@ def _serial_links(chain: KinematicChain, tip: str) -> tuple[list[str], list[str]
     return links[::-1], joints[::-1]
 
 
+def leaf_links(urdf: yourdfpy.URDF) -> list[str]:
+    """Links without children that some movable joint moves: the candidate end-effectors."""
+    parents = {j.parent for j in urdf.robot.joints}
+    return [name for name in urdf.link_map if name not in parents and _serial_links(urdf, name)[1]]
+
+
+def _vector(name: str, values: Sequence[float], size: int | tuple[int, ...], **kw) -> Tensor:
+    """``values`` as a 1-D tensor of finite numbers, one of ``size`` long, or a ValueError."""
+    sizes = (size,) if isinstance(size, int) else size
+    if isinstance(values, (int, float)):
+        values = [values]
+    try:
+        out = torch.tensor([float(v) for v in values], **kw)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a sequence of numbers, got {values!r}") from None
+    if out.numel() not in sizes:
+        want = " or ".join(str(n) for n in sizes)
+        raise ValueError(f"{name} must have {want} values, got {out.numel()}: {values!r}")
+    if not bool(out.isfinite().all()):
+        raise ValueError(f"{name} must be finite numbers, got {values!r}")
+    return out
+
+
+def _end_effector_link(
+    path: Path, urdf: yourdfpy.URDF, ee: str | None, end_effector: str | None
+) -> str:
+    """The end-effector link named by ``ee`` (or ``end_effector``), default ``ee``; checked."""
+    from torchpi2.kinematics import URDFError
+
+    if ee is not None and end_effector is not None and ee != end_effector:
+        raise ValueError(f"ee={ee!r} and end_effector={end_effector!r}: give one of them")
+    name = ee if ee is not None else end_effector
+    leaves = ", ".join(repr(n) for n in leaf_links(urdf)) or "none"
+    hint = f"the leaf links that joints move are {leaves}"
+    if name is None:
+        if "ee" in urdf.link_map:
+            return "ee"
+        raise URDFError(
+            f"{path}: no link 'ee'; name the end-effector with ee=LINK (--ee LINK): {hint}"
+        )
+    if name not in urdf.link_map:
+        raise URDFError(f"{path}: requested frame(s) {name!r} not a link of the URDF; {hint}")
+    if not _serial_links(urdf, name)[1]:
+        raise URDFError(
+            f"{path}: not a serial chain to {name!r}: no movable joint moves it "
+            f"(it is fixed to the root); {hint}"
+        )
+    return name
+
+
+def _reach(urdf: yourdfpy.URDF, links: list[str]) -> tuple[list[float], float]:
+    """Position of the first movable joint on the path through ``links`` (root first) and an
+    upper bound of the end-effector's distance from it: the lengths of the joint offsets after
+    it plus the travel of the prismatic joints."""
+    by_child = {j.child: j for j in urdf.robot.joints}
+    joints = [by_child[link] for link in links[1:]]
+    first = next(i for i, j in enumerate(joints) if j.type != "fixed")
+    origins = [np.eye(4) if j.origin is None else j.origin for j in joints]
+    base = reduce(np.matmul, origins[: first + 1], np.eye(4))[:3, 3]
+    reach = sum(float(np.linalg.norm(o[:3, 3])) for o in origins[first + 1 :])
+    reach += sum(
+        max(abs(j.limit.lower), abs(j.limit.upper)) for j in joints if j.type == "prismatic"
+    )
+    return base.tolist(), reach
+
+
 class Arm(Task):
-    """Planar ``d``-DOF arm through a via-point (Section 5.3, eq. 39).
+    """A ``d``-DOF arm through a via-point (Section 5.3, eq. 39), planar or in 3-D.
 
     Args:
         dof: number of joints; the robot is ``urdf/planar_arm_{dof}.urdf`` of the repository
             (make others with ``python scripts/make_urdf.py planar-arm --dof N``). Default 2.
-        urdf: path of any planar serial chain with an end-effector link ``end_effector`` instead;
-            ``dof`` is then its number of movable joints (if ``dof`` is given too, they must
-            agree). Joint i of eq. 39 is the i-th movable joint from the root.
-        via: via-point G ``(x, y)`` in metres, in the root link's frame.
+        urdf: path of any serial-chain robot instead (branches off the path to the
+            end-effector are allowed); ``dof`` is then its number of movable joints from the
+            root to the end-effector (if ``dof`` is given too, they must agree). Joint i of
+            eq. 39 is the i-th of them from the root, in URDF order.
+        via: via-point G in metres, in the root link's frame: ``(x, y, z)``, or ``(x, y)`` for an
+            arm whose end-effector moves in a plane z = const (then only x and y count).
         via_time: when to pass through G, seconds.
         via_weight: weight of ‖G - x‖² at ``via_time``.
         acceleration_weight: weight of f² = ÿ² in eq. 39 (before the DOF weighting).
         theta_penalty: weight of θ̃ᵀθ̃ in eq. 39 (before the DOF weighting).
-        end_effector: name of the end-effector link of the URDF.
+        end_effector: the same as ``ee`` (its older name); give one of them.
+        ee: name of the end-effector link; default ``ee`` if the URDF has that link.
+        start_joints: start posture ``[d]`` (rad, or m for prismatic joints); default zeros
+            clamped into the joint limits. Must lie within the limits.
+        goal_joints: goal posture ``[d]``, within the limits.
+        goal_xyz: goal as an end-effector position ``(x, y, z)``, solved once by
+            :func:`~torchpi2.kinematics.inverse_kinematics` from the start posture (the residual
+            is :attr:`goal_residual`). Without ``goal_joints`` and ``goal_xyz`` the goal is the
+            semicircle of :func:`semicircle_goal`, clamped into the limits.
+        limit_weight: weight of the squared excursion outside the joint limits per time step
+            (penalised, not clamped; 0 switches it off).
         duration, dt, n_basis: of the DMPs.
         dtype, device: of the DMPs and the kinematic chain.
 
+    Each joint's DMP has the amplitude g - y₀ of eq. 31, except a joint whose goal equals its
+    start: it would get no forcing term at all, so it gets amplitude 1.
+
     Raises:
-        ValueError: ``dof`` and ``urdf`` disagree, ``dof`` is not a positive integer, or the
-            URDF is not usable (:class:`~torchpi2.kinematics.URDFError`, naming the file: missing,
-            malformed, no ``end_effector`` link, movable joints that do not move it).
+        ValueError: ``dof`` and ``urdf`` disagree, ``dof`` is not a positive integer, a posture
+            or point has the wrong length, is not finite or lies outside the limits, the goal is
+            unreachable (the message gives the IK residual and the chain's reach), or the URDF
+            is not usable (:class:`~torchpi2.kinematics.URDFError`, naming the file: missing,
+            malformed, no such end-effector link, no movable joint moves it).
     """
 
     name: ClassVar[str] = "arm"
@@ -109,12 +206,17 @@ class Arm(Task):
         self,
         dof: int | None = None,
         urdf: str | os.PathLike[str] | None = None,
-        via: tuple[float, float] = (0.5, 0.5),
+        via: Sequence[float] = (0.5, 0.5),
         via_time: float = 0.3,
         via_weight: float = 1e8,
         acceleration_weight: float = 0.1,
         theta_penalty: float = 0.5,
-        end_effector: str = "ee",
+        end_effector: str | None = None,
+        ee: str | None = None,
+        start_joints: Sequence[float] | None = None,
+        goal_joints: Sequence[float] | None = None,
+        goal_xyz: Sequence[float] | None = None,
+        limit_weight: float = 1e8,
         duration: float = 0.5,
         dt: float = 0.01,
         n_basis: int = 10,
@@ -122,7 +224,7 @@ class Arm(Task):
         device: torch.device | str = "cpu",
     ) -> None:
         # Imported here: pytorch-kinematics and yourdfpy add a second to `import torchpi2`.
-        from torchpi2.kinematics import KinematicChain, URDFError
+        from torchpi2.kinematics import KinematicChain, URDFError, load_urdf
 
         if dof is not None and (isinstance(dof, bool) or not isinstance(dof, int) or dof < 1):
             raise ValueError(f"dof must be a positive integer, got {dof!r}")
@@ -138,35 +240,63 @@ class Arm(Task):
         else:
             path = Path(urdf)
         self.urdf_path = path
-        self.end_effector_name = end_effector
-        self.chain = KinematicChain(path, [end_effector], dtype=dtype, device=device)
-        if dof is not None and dof != self.chain.dof:
-            raise ValueError(
-                f"dof={dof} but the URDF {path} has {self.chain.dof} movable joints; "
-                "give one of them or make them agree"
-            )
-        self.links, joints = _serial_links(self.chain, end_effector)
-        if joints != list(self.chain.joint_names):
-            others = [j for j in self.chain.joint_names if j not in joints]
-            order = list(self.chain.joint_names)
-            what = (
-                f"the movable joint(s) {others} do not move it"
-                if others
-                else f"its joints {joints} are not in the chain's order {order}"
-            )
-            raise URDFError(f"{path}: not a serial chain to {end_effector!r}: {what}")
-        d = self.chain.dof
-        self.dmp = DMP(
-            torch.zeros(d), semicircle_goal(d), duration, dt, n_basis, dtype=dtype, device=device
+        model = load_urdf(path)
+        self.end_effector_name = _end_effector_link(path, model, ee, end_effector)
+        self.links, joints = _serial_links(model, self.end_effector_name)
+        self.chain = KinematicChain(
+            path, [self.end_effector_name], tip=self.end_effector_name, dtype=dtype, device=device
         )
-        kw = {"dtype": dtype, "device": self.dmp.device}
-        self.via = torch.tensor([float(v) for v in via], **kw)
-        if self.via.shape != (2,):
-            raise ValueError(f"via must be a point (x, y), got {via!r}")
+        if joints != list(self.chain.joint_names):  # the tip's path, in URDF order
+            raise URDFError(f"{path}: joints {joints} differ from {self.chain.joint_names}")
+        d = self.chain.dof
+        if dof is not None and dof != d:
+            raise ValueError(
+                f"dof={dof} but the URDF {path} has {d} movable joints from its root to "
+                f"{self.end_effector_name!r}; give one of them or make them agree"
+            )
+        kw = {"dtype": dtype, "device": self.chain.device}
+        lower, upper = self.chain.lower, self.chain.upper
+        if start_joints is None:
+            start = torch.zeros(d, **kw).clamp(lower, upper)
+        else:
+            start = self._posture("start_joints", start_joints, kw)
+        self.goal_residual: float | None = None
+        """IK residual [m] of ``goal_xyz`` (``None`` for a goal in joint space)."""
+        if goal_joints is not None and goal_xyz is not None:
+            raise ValueError("give goal_joints or goal_xyz (--goal-joints, --goal-xyz), not both")
+        if goal_joints is not None:
+            goal = self._posture("goal_joints", goal_joints, kw)
+        elif goal_xyz is not None:
+            goal = self._solve_goal(model, _vector("goal_xyz", goal_xyz, 3, **kw), start)
+        else:
+            goal = torch.tensor(semicircle_goal(d), **kw).clamp(lower, upper)
+        amplitude = goal - start
+        self.dmp = DMP(
+            start,
+            goal,
+            duration,
+            dt,
+            n_basis,
+            amplitude=torch.where(amplitude == 0, 1.0, amplitude)
+            if bool((amplitude == 0).any())
+            else None,
+            dtype=dtype,
+            device=device,
+        )
+        self.planar = self._is_planar()
+        """Whether the end-effector stays in a plane z = const (then G may be ``(x, y)``)."""
+        self.via = _vector("via", via, (2, 3), **kw)
+        if self.via.numel() == 2 and not self.planar:
+            raise ValueError(
+                f"via {tuple(via)} has 2 values, but {path}'s end-effector "
+                f"{self.end_effector_name!r} does not stay in a plane z = const: give (x, y, z)"
+            )
         self.via_time, self.via_weight = float(via_time), float(via_weight)
         self.via_index = self.step_index(via_time)
         self.acceleration_weight = float(acceleration_weight)
         self.theta_penalty = float(theta_penalty)
+        self.limit_weight = float(limit_weight)
+        self._limited = self.limit_weight != 0 and bool((lower.isfinite() | upper.isfinite()).any())
         rank = torch.arange(d, 0, -1, **kw)  # d + 1 - i for i = 1..d
         self.dof_weight = rank / rank.sum()
         """``[d]`` w_i = (d + 1 - i) / Σ_j (d + 1 - j): proximal joints cost more (eq. 39)."""
@@ -176,11 +306,57 @@ class Arm(Task):
         self._via_step = torch.zeros(self.dmp.n_steps, **kw)
         self._via_step[self.via_index] = 1.0
 
+    def _posture(self, name: str, values: Sequence[float], kw: dict) -> Tensor:
+        """A joint posture from the user, checked against the chain's length and limits."""
+        q = _vector(name, values, self.chain.dof, **kw)
+        out = (q < self.chain.lower) | (q > self.chain.upper)
+        if bool(out.any()):
+            bad = [
+                f"{self.chain.joint_names[i]}={q[i].item():g} not in "
+                f"[{self.chain.lower[i].item():g}, {self.chain.upper[i].item():g}]"
+                for i in out.nonzero()[:, 0].tolist()
+            ]
+            raise ValueError(f"{name} outside the joint limits: {', '.join(bad)}")
+        return q
+
+    def _solve_goal(self, model: yourdfpy.URDF, target: Tensor, start: Tensor) -> Tensor:
+        """Joint goal putting the end-effector at ``target [3]`` (IK from ``start``)."""
+        from torchpi2.kinematics import inverse_kinematics
+
+        q, err = inverse_kinematics(
+            self.chain, target[None], start, iterations=300, tol=1e-7, return_error=True
+        )
+        self.goal_residual = float(err.max())
+        if self.goal_residual > IK_TOLERANCE:
+            base, reach = _reach(model, self.links)
+            far = math.dist(base, target.tolist())
+            raise ValueError(
+                f"goal_xyz {tuple(round(v, 6) for v in target.tolist())} is unreachable: IK "
+                f"residual {self.goal_residual:.3g} m; the chain reaches at most {reach:.3g} m "
+                f"from its first joint at {tuple(round(v, 6) for v in base)}, the goal is "
+                f"{far:.3g} m from it"
+            )
+        return q
+
+    def _is_planar(self) -> bool:
+        """Whether the end-effector's z is the same in the start, the goal and two postures in
+        between and beyond (joint values mixed by a fixed pattern, clamped into the limits)."""
+        y0, g = self.dmp.y0, self.dmp.goal
+        mix = torch.sin(torch.arange(1, y0.numel() + 1, dtype=y0.dtype, device=y0.device) * 1.3)
+        q = torch.stack([y0, g, y0 + mix * (g - y0 + 1.0), y0 - 0.8 * mix])
+        z = self.position(torch.clamp(q, self.chain.lower, self.chain.upper))[:, 2]
+        return bool(z.max() - z.min() < 1e-9)
+
     # ------------------------------------------------------------------ kinematics
 
+    def position(self, q: Tensor) -> Tensor:
+        """End-effector ``(x, y, z)`` ``[..., 3]`` in the root frame for ``q [..., d]``."""
+        return self.chain.positions(q)[..., 0, :]
+
     def end_effector(self, q: Tensor) -> Tensor:
-        """End-effector ``(x, y)`` ``[..., 2]`` for joint angles ``q [..., d]`` (FK of the URDF)."""
-        return self.chain.positions(q)[..., 0, :2]
+        """End-effector coordinates compared with G, ``[..., 2]`` (x, y) for a via-point
+        ``(x, y)``, else ``[..., 3]``, for joint angles ``q [..., d]`` (FK of the URDF)."""
+        return self.chain.positions(q)[..., 0, : self.via.numel()]
 
     @cached_property
     def link_chain(self) -> KinematicChain:
@@ -188,38 +364,57 @@ class Arm(Task):
         from torchpi2.kinematics import KinematicChain
 
         return KinematicChain(
-            self.urdf_path, self.links, dtype=self.chain.dtype, device=self.chain.device
+            self.urdf_path,
+            self.links,
+            tip=self.end_effector_name,
+            dtype=self.chain.dtype,
+            device=self.chain.device,
         )
 
     def link_positions(self, q: Tensor) -> Tensor:
         """``[..., L, 2]`` origins of the links from the root to the end-effector (the arm's
-        polyline, end-effector last) for ``q [..., d]``."""
-        return self.link_chain.positions(q)[..., :2]
+        polyline, end-effector last) for ``q [..., d]``; ``[..., L, 3]`` if not :attr:`planar`."""
+        return self.link_chain.positions(q)[..., : 2 if self.planar else 3]
+
+    def limit_excess(self, position: Tensor) -> Tensor:
+        """``[..., d]`` distance of each joint value of ``position [..., d]`` outside its limits
+        (0 within them and for continuous joints)."""
+        upper, lower = self.chain.upper, self.chain.lower
+        return (position - upper).clamp_min(0.0) + (lower - position).clamp_min(0.0)
 
     # ------------------------------------------------------------------------ cost
 
     def cost(self, rollout: Rollout) -> Tensor:
         acc = rollout.acceleration.square()  # [..., T, d]
         q = self.acceleration_weight * (acc * self.dof_weight).sum(-1)  # [..., T]
-        x = self.end_effector(rollout.position[..., self.via_index, :])  # [..., 2]
+        x = self.end_effector(rollout.position[..., self.via_index, :])  # [..., 2 or 3]
         miss = (x - self.via).square().sum(-1)
-        return q + self.via_weight * miss[..., None] * self._via_step
+        q = q + self.via_weight * miss[..., None] * self._via_step
+        if self._limited:
+            q = q + self.limit_weight * self.limit_excess(rollout.position).square().sum(-1)
+        return q
 
     # --------------------------------------------------------------------- logging
 
     def describe(self) -> dict[str, float | int | str]:
         via = ", ".join(f"{float(v):g}" for v in self.via)
+        extra: dict[str, float | int | str] = {"ee": self.end_effector_name}
+        if self.goal_residual is not None:
+            extra["goal_ik_residual"] = self.goal_residual
         return {
             **super().describe(),
             "urdf": str(self.urdf_path),
             "via": f"({via})",
             "via_time": self.via_time,
+            **extra,
+            "limit_weight": self.limit_weight,
         }
 
     def figure(self, rollouts: Mapping[str, Rollout]) -> Figure:
         """End-effector paths of the roll-outs (``[T, d]`` each) with G, and a stroboscopic
-        sketch of the arm along the last one (as Figure 3b,d,f)."""
-        from torchpi2.plots import arm_paths
+        sketch of the arm along the last one (as Figure 3b,d,f); for an arm that is not
+        :attr:`planar`, in three orthogonal projections with the goal too."""
+        from torchpi2.plots import arm_paths, arm_paths_3d
 
         start = self.dmp.y0[None]
         with torch.no_grad():
@@ -227,9 +422,18 @@ class Arm(Task):
                 label: self.link_positions(torch.cat([start, r.position.detach()]))
                 for label, r in rollouts.items()
             }
-        return arm_paths(
-            {label: a[:, -1] for label, a in arms.items()},
-            via=tuple(float(v) for v in self.via),
-            arm=next(reversed(arms.values())) if arms else None,
-            title=f"{self.dmp.dof}-DOF arm",
-        )
+        paths = {label: a[:, -1] for label, a in arms.items()}
+        arm = next(reversed(arms.values())) if arms else None
+        via = tuple(float(v) for v in self.via)
+        if self.planar:
+            return arm_paths(paths, via=via, arm=arm, title=f"{self.dmp.dof}-DOF arm")
+        with torch.no_grad():
+            excess = max(
+                (float(self.limit_excess(r.position).max()) for r in rollouts.values()),
+                default=0.0,
+            )
+            goal = tuple(self.position(self.dmp.goal).tolist())
+        title = f"{self.dmp.dof}-DOF arm, end-effector {self.end_effector_name!r}"
+        if excess > 0:
+            title += f", up to {excess:.3g} outside the joint limits"
+        return arm_paths_3d(paths, via=via, goal=goal, arm=arm, title=title)

@@ -80,6 +80,8 @@ class ViaPoint(Task):
     ) -> None:
         if not reward_temperature > 0:
             raise ValueError(f"reward_temperature must be positive, got {reward_temperature}")
+        if isinstance(via, bool) or not isinstance(via, (int, float)):
+            raise ValueError(f"via must be one number (the 1-DOF task's G), got {via!r}")
         self.dmp = DMP([0.0], [goal], duration, dt, n_basis, dtype=dtype, device=device)
         self.via, self.via_weight = via, via_weight
         self.reward_temperature = reward_temperature
