@@ -270,18 +270,10 @@ class Arm(Task):
             goal = self._solve_goal(model, _vector("goal_xyz", goal_xyz, 3, **kw), start)
         else:
             goal = torch.tensor(semicircle_goal(d), **kw).clamp(lower, upper)
-        amplitude = goal - start
+        still = goal == start  # eq. 31's amplitude g - y₀ = 0 would leave no forcing term
+        amplitude = torch.where(still, 1.0, goal - start) if bool(still.any()) else None
         self.dmp = DMP(
-            start,
-            goal,
-            duration,
-            dt,
-            n_basis,
-            amplitude=torch.where(amplitude == 0, 1.0, amplitude)
-            if bool((amplitude == 0).any())
-            else None,
-            dtype=dtype,
-            device=device,
+            start, goal, duration, dt, n_basis, amplitude=amplitude, dtype=dtype, device=device
         )
         self.planar = self._is_planar()
         """Whether the end-effector stays in a plane z = const (then G may be ``(x, y)``)."""
