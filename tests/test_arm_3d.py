@@ -13,7 +13,7 @@ import torch
 from conftest import pi2_for
 
 from torchpi2.dmp import Rollout
-from torchpi2.kinematics import URDFError
+from torchpi2.kinematics import KinematicChain, URDFError
 from torchpi2.tasks import Arm
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -114,6 +114,23 @@ def test_dofs_are_the_movable_joints_to_the_end_effector(arm: Arm) -> None:
     # joint 4 is continuous: no limits
     assert math.isinf(arm.chain.lower[3]) and math.isinf(arm.chain.upper[3])
     assert not arm.planar and Arm(dof=2).planar
+
+
+def test_kinematic_chain_tip_keeps_only_the_path() -> None:
+    full = KinematicChain(SPATIAL, ["link_3", "tool"])
+    path = KinematicChain(SPATIAL, ["link_3", "tool"], tip="tool")
+    assert full.dof == 8 and path.joint_names == full.joint_names[:6]
+    q = torch.linspace(-1, 1, 18, dtype=F64).reshape(3, 6)
+    fingers = torch.full((3, 2), 0.02, dtype=F64)
+    torch.testing.assert_close(path.positions(q), full.positions(torch.cat([q, fingers], -1)))
+    positions, jac = path.jacobian(q)
+    torch.testing.assert_close(positions, path.positions(q))
+    assert jac.shape == (3, 2, 3, 6)
+    assert bool((jac[:, 0, :, 2:] == 0).all())  # link_3 sits on joint 3: only joints 1, 2 move it
+    with pytest.raises(URDFError, match=r"'finger_left' are not on the path to tip 'tool'"):
+        KinematicChain(SPATIAL, ["finger_left"], tip="tool")
+    with pytest.raises(URDFError, match=r"tip 'base_link' is not below root 'link_3'"):
+        KinematicChain(SPATIAL, ["tool"], root="link_3", tip="base_link")
 
 
 def test_mesh_files_absent_and_a_stray_element_are_fine(tmp_path: Path, arm: Arm) -> None:

@@ -241,8 +241,9 @@ class KinematicChain:
 
     Raises:
         URDFError: if the URDF is not usable (see :func:`load_urdf`), a requested frame or the
-            root is not a link of it (the message names them), a requested frame is not below
-            ``root``, or it has mimic joints (pytorch-kinematics treats them as independent).
+            root is not a link of it (the message names them), a requested frame or ``tip`` is
+            not below ``root``, a requested frame is not on the path to ``tip``, or it has mimic
+            joints (pytorch-kinematics treats them as independent).
         ValueError: if ``frames`` is empty.
     """
 
