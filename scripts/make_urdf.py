@@ -23,7 +23,7 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 if str(REPO_ROOT) not in sys.path:  # run from a checkout without installing the package
     sys.path.insert(0, str(REPO_ROOT))
 
-from torchpi2.robots import planar_arm_urdf  # noqa: E402
+from torchpi2.robots.planar_arm import planar_arm_urdf  # noqa: E402
 
 URDF_DIR = REPO_ROOT / "urdf"
 

@@ -13,8 +13,7 @@ from conftest import pi2_for
 
 from torchpi2 import PI2
 from torchpi2.dmp import Rollout
-from torchpi2.kinematics import URDFError, planar_positions
-from torchpi2.robots import planar_arm_urdf
+from torchpi2.robots import URDFError, planar_arm_urdf, planar_positions
 from torchpi2.tasks import TASKS, THETA_SCALE, Arm
 from torchpi2.tasks.arm import arm_urdf_path, semicircle_goal
 

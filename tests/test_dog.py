@@ -8,16 +8,15 @@ import pytest
 import torch
 from conftest import pi2_for
 
-from torchpi2 import TASKS, quadruped
-from torchpi2.kinematics import KinematicChain, inverse_kinematics
-from torchpi2.physics import URDF_PATH
+from torchpi2 import TASKS
+from torchpi2.robots import KinematicChain, inverse_kinematics, quadruped
+from torchpi2.robots.quadruped import URDF_PATH
 from torchpi2.tasks.base import THETA_SCALE
-from torchpi2.tasks.dog import (
+from torchpi2.tasks.dog import Dog, jump_cost
+from torchpi2.tasks.dog_seed import (
     FRONT_KEYFRAMES,
     HIND_KEYFRAMES,
     REACH,
-    Dog,
-    jump_cost,
     seed_behaviour,
     seed_foot_targets,
 )
@@ -173,7 +172,7 @@ def test_falling_into_the_gap_costs_more_than_the_seed(task):
     # tumbles (roll and yaw costs); measured cost 8.2e4 against 9.2e3 across the 14 cm gap.
     wide = Dog(gap=0.2)
     theta = wide.initial_theta()[None]
-    out = wide.simulate(wide.rollout(theta))
+    out = wide.simulate(wide.rollout(theta).position)
     o = wide.outcome(out)
     assert bool(o["fell"]) and int(o["feet_in_gap"]) == 4 and not bool(o["success"])
     assert out["nose_pos"][-1, 0] < wide.gap

@@ -1,4 +1,4 @@
-"""Tests of torchpi2.kinematics, torchpi2.robots and scripts/make_urdf.py."""
+"""Tests of torchpi2.robots (URDF checks, kinematics, IK, generators) and scripts/make_urdf.py."""
 
 from __future__ import annotations
 
@@ -9,15 +9,15 @@ from pathlib import Path
 import pytest
 import torch
 
-from torchpi2.kinematics import (
+from torchpi2.robots import (
     KinematicChain,
     URDFError,
     inverse_kinematics,
     load_urdf,
+    planar_arm_urdf,
     planar_positions,
     position_error,
 )
-from torchpi2.robots import planar_arm_urdf
 
 REPO = Path(__file__).resolve().parents[1]
 ARM_DOFS = (2, 10, 50)

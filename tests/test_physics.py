@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -13,9 +14,9 @@ import pytorch_kinematics as pk
 import torch
 import yourdfpy
 
-from torchpi2 import physics, quadruped
+from torchpi2.robots import physics, quadruped
 
-URDF = physics.URDF_PATH
+URDF = quadruped.URDF_PATH
 
 
 @pytest.fixture(scope="module")
@@ -189,9 +190,10 @@ def test_render_frames_headless(tmp_path):
     pytest.importorskip("mujoco.egl")
     script = (
         "import os; os.environ['MUJOCO_GL'] = 'egl'\n"
-        "from torchpi2 import physics\n"
+        "from torchpi2.robots import physics, render\n"
         "m = physics.build_model()\n"
-        "f = physics.render_frames(m, [m.key('stand').qpos] * 2, height=48, width=64)\n"
+        "f = render.render_frames(m, [m.key('stand').qpos] * 2, height=48, width=64)\n"
         "assert f.shape == (2, 48, 64, 3) and f.std() > 5, f.std()\n"
     )
-    subprocess.run([sys.executable, "-c", script], check=True, cwd=physics.URDF_PATH.parents[1])
+    root = Path(__file__).resolve().parents[1]
+    subprocess.run([sys.executable, "-c", script], check=True, cwd=root)

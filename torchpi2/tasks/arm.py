@@ -30,6 +30,8 @@ import torch
 from torch import Tensor
 
 from torchpi2.dmp import DMP, Rollout
+from torchpi2.robots.kinematics import KinematicChain
+from torchpi2.robots.urdf import URDFError, urdf_file
 from torchpi2.tasks.base import Task, theta_weight
 
 if TYPE_CHECKING:
@@ -37,18 +39,13 @@ if TYPE_CHECKING:
 
     from matplotlib.figure import Figure
 
-    from torchpi2.kinematics import KinematicChain
-
-URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
-"""The repository's (and an editable install's) ``urdf/`` folder, beside ``torchpi2/``."""
-
 DEFAULT_DOF = 2
 """DOFs of the arm when neither ``dof`` nor ``urdf`` is given."""
 
 
 def arm_urdf_path(dof: int) -> Path:
-    """``urdf/planar_arm_{dof}.urdf`` of the repository, whatever the working directory."""
-    return URDF_DIR / f"planar_arm_{dof}.urdf"
+    """The shipped ``urdf/planar_arm_{dof}.urdf``, whatever the working directory."""
+    return urdf_file(f"planar_arm_{dof}.urdf")
 
 
 def semicircle_goal(dof: int) -> list[float]:
@@ -93,7 +90,7 @@ class Arm(Task):
 
     Raises:
         ValueError: ``dof`` and ``urdf`` disagree, ``dof`` is not a positive integer, or the
-            URDF is not usable (:class:`~torchpi2.kinematics.URDFError`, naming the file: missing,
+            URDF is not usable (:class:`~torchpi2.robots.urdf.URDFError`, naming the file: missing,
             malformed, no ``end_effector`` link, movable joints that do not move it).
     """
 
@@ -121,9 +118,6 @@ class Arm(Task):
         dtype: torch.dtype = torch.float64,
         device: torch.device | str = "cpu",
     ) -> None:
-        # Imported here: pytorch-kinematics and yourdfpy add a second to `import torchpi2`.
-        from torchpi2.kinematics import KinematicChain, URDFError
-
         if dof is not None and (isinstance(dof, bool) or not isinstance(dof, int) or dof < 1):
             raise ValueError(f"dof must be a positive integer, got {dof!r}")
         if urdf is None:
@@ -185,8 +179,6 @@ class Arm(Task):
     @cached_property
     def link_chain(self) -> KinematicChain:
         """Chain with every link from the root to the end-effector as a frame (for drawing)."""
-        from torchpi2.kinematics import KinematicChain
-
         return KinematicChain(
             self.urdf_path, self.links, dtype=self.chain.dtype, device=self.chain.device
         )

@@ -1,10 +1,10 @@
 """The robot-dog gap jump of Section 5.4: 12 joint DMPs drive the MuJoCo quadruped across a gap.
 
-One DMP per joint (:data:`~torchpi2.quadruped.JOINT_NAMES` order), 50 basis functions each, 1.0 s
-at dt = 0.01 s. The DMP positions are the desired joint angles of the quadruped's position servos
-(:class:`~torchpi2.physics.QuadrupedSim`): desired position ``i`` (the DMP state at ``(i+1) dt``)
-is held during the control interval ``[i dt, (i+1) dt)``, and every simulated output ``i`` is the
-state at ``(i+1) dt``, the same time grid as the DMP.
+One DMP per joint (:data:`~torchpi2.robots.quadruped.JOINT_NAMES` order), 50 basis functions
+each, 1.0 s at dt = 0.01 s. The DMP positions are the desired joint angles of the quadruped's
+position servos (:class:`~torchpi2.robots.physics.QuadrupedSim`): desired position ``i`` (the DMP
+state at ``(i+1) dt``) is held during the control interval ``[i dt, (i+1) dt)``, and every
+simulated output ``i`` is the state at ``(i+1) dt``, the same time grid as the DMP.
 
 Cost, exactly Section 5.4, per time step t (no dt factor, like every task here):
 
@@ -36,156 +36,36 @@ the abduction joints start and end at 0 (g − y₀ = 0 would switch them off) a
 0–0.5 rad on the others, so with 1 rad θ has the same meaning on every joint and so has the one
 exploration std.
 
-The seed ("learning from demonstration"): a crouch–push–tuck–land movement of the feet, designed as
-cosine-eased keyframes (x, z) of each foot relative to its hip-flexion axis (left = right,
-abduction 0), converted to joint angles by :func:`~torchpi2.kinematics.inverse_kinematics` on the
-four-foot chain and fitted by the DMPs (:func:`seed_behaviour`, computed once per process).
+The seed movement is :mod:`torchpi2.tasks.dog_seed`; figures and frames are
+:mod:`torchpi2.tasks.dog_views`.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 import torch
 from torch import Tensor
 
-from torchpi2 import quadruped as qd
-from torchpi2.dmp import DMP, Rollout
+from torchpi2.dmp import Rollout
+from torchpi2.robots import physics
+from torchpi2.robots import quadruped as qd
+from torchpi2.robots.kinematics import KinematicChain, quat_rotate
+from torchpi2.tasks import dog_views
 from torchpi2.tasks.base import Task, theta_weight
+from torchpi2.tasks.dog_seed import seed_behaviour, seed_dmp
 
 if TYPE_CHECKING:
-    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
-
-    from torchpi2.kinematics import KinematicChain
-
-# MuJoCo, yourdfpy and pytorch-kinematics are imported when a Dog is built, not with torchpi2
-# (they add about 1.5 s to the import, and MUJOCO_GL must be set before mujoco is imported).
-
-Keyframes = tuple[tuple[float, tuple[float, float]], ...]
-
-FRONT_KEYFRAMES: Keyframes = (
-    (0.00, (0.0, -qd.STAND_FOOT_DEPTH)),  # stand
-    (0.30, (0.0, -0.085)),  # crouch ...
-    (0.40, (0.0, -0.085)),  # ... held
-    (0.51, (-0.04, -0.165)),  # push
-    (0.61, (0.09, -0.085)),  # tuck, reaching forward
-    (0.76, (0.06, -0.125)),  # land, held to the end
-)
-"""Front feet: (time [s], (x, z) [m] relative to the hip-flexion axis), cosine-eased in between."""
-HIND_KEYFRAMES: Keyframes = (
-    (0.00, (0.0, -qd.STAND_FOOT_DEPTH)),
-    (0.30, (0.01, -0.11)),
-    (0.37, (0.01, -0.11)),
-    (0.48, (-0.09, -0.165)),  # 0.188 m from the axis: clamped to the reach below
-    (0.58, (0.015, -0.11)),
-    (0.73, (-0.025, -0.135)),
-)
-"""Hind feet keyframes, as :data:`FRONT_KEYFRAMES`."""
-REACH = qd.THIGH_LENGTH + qd.SHANK_LENGTH - 5e-4
-"""Foot targets are pulled in to this distance from the flexion axis [m] (knee bent ≥ 0.15 rad),
-so that every target is reachable away from the straight-knee singularity."""
 
 GOAL = 0.6
 """Default nose-x target [m] of φ (beyond any jump found)."""
 ROLL_THRESHOLD, YAW_THRESHOLD, ANGLE_WEIGHT = 0.3, 0.1, 100.0
 TERMINAL_WEIGHT = 50000.0
 A1, A2 = 1e-6, 1e-8
-CAMERA = {"lookat": (0.03, 0.0, 0.05), "distance": 0.7, "azimuth": 90.0, "elevation": -5.0}
-"""MuJoCo camera of :meth:`Dog.frames`: from the robot's right side, level with the gap."""
-
-
-def ease(keyframes: Keyframes, times: Tensor) -> Tensor:
-    """Cosine-eased interpolation ``[T, 2]`` between keyframes, held after the last one."""
-    kt = torch.tensor([k[0] for k in keyframes], dtype=times.dtype)
-    kp = torch.tensor([k[1] for k in keyframes], dtype=times.dtype)
-    j = (torch.searchsorted(kt, times, right=True) - 1).clamp(0, len(kt) - 2)
-    u = ((times - kt[j]) / (kt[j + 1] - kt[j])).clamp(0.0, 1.0)
-    s = (0.5 * (1.0 - torch.cos(math.pi * u)))[:, None]
-    return kp[j] + s * (kp[j + 1] - kp[j])
-
-
-def seed_foot_targets(times: Tensor) -> Tensor:
-    """Foot positions ``[T, 4, 3]`` in the torso frame of the seed movement (:data:`LEG_NAMES`)."""
-    feet = []
-    for leg in qd.LEG_NAMES:
-        sx, sy = qd.leg_signs(leg)
-        xz = ease(FRONT_KEYFRAMES if sx > 0 else HIND_KEYFRAMES, times)
-        r = torch.linalg.vector_norm(xz, dim=-1, keepdim=True)
-        xz = xz * (REACH / r).clamp(max=1.0)
-        y = torch.full_like(xz[:, :1], sy * (qd.HIP_Y + qd.HIP_LINK_Y))
-        feet.append(torch.cat([xz[:, :1] + sx * qd.HIP_X, y, xz[:, 1:]], dim=-1))
-    return torch.stack(feet, dim=1)
-
-
-@dataclass(frozen=True)
-class Seed:
-    """The demonstration and its DMP fit (CPU, float64).
-
-    Attributes:
-        times: ``[T]`` DMP sample times (``(i + 1) dt``) [s].
-        foot_targets: ``[T, 4, 3]`` seed foot positions in the torso frame [m].
-        joint_positions: ``[T, 12]`` their inverse kinematics [rad].
-        ik_error: ``[T, 4]`` distance of each foot from its target after IK [m].
-        theta: ``[12, p]`` DMP parameters fitted to ``joint_positions``.
-        fit: the noiseless DMP roll-out of ``theta``.
-    """
-
-    times: Tensor
-    foot_targets: Tensor
-    joint_positions: Tensor
-    ik_error: Tensor
-    theta: Tensor
-    fit: Rollout
-
-
-def seed_dmp(joint_goal: Tensor, duration: float, dt: float, n_basis: int, **kw) -> DMP:
-    """The task's DMP set: stand pose to ``joint_goal``, amplitude 1 rad on every joint."""
-    return DMP(
-        torch.tensor(qd.STAND_POSE, dtype=torch.float64),
-        joint_goal,
-        duration,
-        dt,
-        n_basis,
-        amplitude=torch.ones(len(qd.JOINT_NAMES), dtype=torch.float64),
-        **kw,
-    )
-
-
-def seed_behaviour(duration: float = 1.0, dt: float = 0.01, n_basis: int = 50) -> Seed:
-    """Seed jump: keyframed feet → IK on the four-foot chain → DMP fit (cached per process).
-
-    IK starts every time step from the stand pose (a local solution with the knees bent
-    backwards). Velocities for the fit are central differences of the IK angles, from the stand
-    pose at t = 0.
-    """
-    return _seed_behaviour(float(duration), float(dt), int(n_basis))
-
-
-@functools.lru_cache(maxsize=8)
-def _seed_behaviour(duration: float, dt: float, n_basis: int) -> Seed:
-    from torchpi2 import physics
-    from torchpi2.kinematics import KinematicChain, inverse_kinematics
-
-    chain = KinematicChain(physics.URDF_PATH, qd.FOOT_LINKS, dtype=torch.float64)
-    steps = round(duration / dt)
-    all_times = torch.arange(steps + 1, dtype=torch.float64) * dt  # 0, dt, ..., T dt
-    targets = seed_foot_targets(all_times)
-    stand = torch.tensor(qd.STAND_POSE, dtype=torch.float64)
-    q, err = inverse_kinematics(
-        chain, targets, stand.expand(steps + 1, -1), tol=1e-7, return_error=True
-    )
-    vel = torch.gradient(q, spacing=dt, dim=0)[0]
-    acc = torch.gradient(vel, spacing=dt, dim=0)[0]
-    dmp = seed_dmp(q[-1], duration, dt, n_basis)
-    theta = dmp.fit(Rollout(q[1:], vel[1:], acc[1:]))
-    return Seed(all_times[1:], targets[1:], q[1:], err[1:], theta, dmp.rollout(theta[None]))
-
 
 def jump_cost(
     torso_rpy: Tensor,
@@ -256,8 +136,6 @@ class Dog(Task):
         dtype: torch.dtype = torch.float64,
         device: torch.device | str = "cpu",
     ) -> None:
-        from torchpi2 import physics
-
         if not math.isfinite(goal):
             raise ValueError(f"goal must be finite, got {goal}")
         if not duration >= 0.8:
@@ -292,14 +170,15 @@ class Dog(Task):
         """Stop MuJoCo's roll-out threads (the task cannot simulate afterwards)."""
         self.sim.close()
 
-    def simulate(self, rollout: Rollout) -> dict[str, Tensor]:
-        """Run the physics on DMP positions ``[..., T, 12]``, then hold the last pose.
+    def simulate(self, positions: Tensor) -> dict[str, Tensor]:
+        """Run the physics on desired joint positions ``[..., T, 12]`` (the DMP positions), then
+        hold the last pose.
 
-        Returns the outputs of :meth:`~torchpi2.physics.QuadrupedSim.rollout` over the ``T +
-        H`` steps (``H`` = :attr:`hold_steps`) with the leading shape restored: CPU float64,
+        Returns the outputs of :meth:`~torchpi2.robots.physics.QuadrupedSim.rollout` over the
+        ``T + H`` steps (``H`` = :attr:`hold_steps`) with the leading shape restored: CPU float64,
         ``time`` ``[T + H]``.
         """
-        pos = rollout.position.detach()
+        pos = positions.detach()
         lead = pos.shape[:-2]
         pos = pos.reshape(-1, *pos.shape[-2:])
         pos = torch.cat([pos, pos[:, -1:].expand(-1, self.hold_steps, -1)], dim=1)
@@ -307,7 +186,7 @@ class Dog(Task):
         return {k: v if k == "time" else v.reshape(*lead, *v.shape[1:]) for k, v in out.items()}
 
     def cost(self, rollout: Rollout) -> Tensor:
-        out = self.simulate(rollout)
+        out = self.simulate(rollout.position)
         kw = {"device": self.dmp.device, "dtype": self.dmp.dtype}
         return jump_cost(
             out["torso_rpy"].to(**kw),
@@ -321,22 +200,17 @@ class Dog(Task):
 
     def chain(self, frames: Sequence[str]) -> KinematicChain:
         """A float64 CPU chain of the quadruped for ``frames`` (cached)."""
-        from torchpi2 import physics
-        from torchpi2.kinematics import KinematicChain
-
         key = ",".join(frames)
         if key not in self._chains:
-            self._chains[key] = KinematicChain(physics.URDF_PATH, frames, dtype=torch.float64)
+            self._chains[key] = KinematicChain(qd.URDF_PATH, frames, dtype=torch.float64)
         return self._chains[key]
 
     def world_points(self, state: Mapping[str, Tensor], frames: Sequence[str]) -> Tensor:
         """World positions ``[..., F, 3]`` of links for simulated states ``state`` (any
         leading shape ``[...]`` of ``joint_pos``, ``torso_pos`` and ``torso_quat``)."""
-        from torchpi2 import physics
-
         local = self.chain(frames).positions(state["joint_pos"])
         quat = state["torso_quat"][..., None, :].expand(*local.shape[:-1], 4)
-        return state["torso_pos"][..., None, :] + physics.quat_rotate(quat, local)
+        return state["torso_pos"][..., None, :] + quat_rotate(quat, local)
 
     def outcome(self, out: Mapping[str, Tensor]) -> dict[str, Tensor]:
         """Where simulated jumps ended (at the end of the hold), shapes ``[...]``.
@@ -365,7 +239,7 @@ class Dog(Task):
     def evaluate_theta(self, theta: Tensor) -> dict[str, Tensor]:
         """:meth:`outcome` of the noiseless roll-outs of ``theta [..., 12, p]``."""
         with torch.no_grad():
-            return self.outcome(self.simulate(self.rollout(theta.unsqueeze(-3))))
+            return self.outcome(self.simulate(self.rollout(theta.unsqueeze(-3)).position))
 
     def describe(self) -> dict[str, float | int | str]:
         return {
@@ -375,68 +249,18 @@ class Dog(Task):
             "hold": self.hold_steps * self.dmp.dt,
         }
 
-    # ------------------------------------------------------------- pictures
-
-    def figure(self, rollouts: Mapping[str, Rollout]) -> Figure:
-        """Nose x and torso height against time, and a side view of the final poses."""
-        import matplotlib.pyplot as plt
-
-        labels = list(rollouts)
-        pos = torch.stack([rollouts[k].position.detach().cpu() for k in labels])
-        out = self.simulate(Rollout(pos, pos, pos))
-        t = out["time"].numpy()
-        fig, axes = plt.subplots(1, 3, figsize=(13, 3.4), constrained_layout=True)
-        for i, label in enumerate(labels):
-            axes[0].plot(t, out["nose_pos"][i, :, 0].numpy(), label=label)
-            axes[1].plot(t, out["torso_pos"][i, :, 2].numpy(), label=label)
-        for edge in (0.0, self.gap):
-            axes[0].axhline(edge, color="0.6", lw=0.8, ls="--")
-        for ax in axes[:2]:
-            ax.axvline(self.dmp.duration, color="0.6", lw=0.8, ls=":")
-        axes[0].set(xlabel="Time [s]", ylabel="Nose x [m]", title="forward progress (gap dashed)")
-        axes[1].set(xlabel="Time [s]", ylabel="Torso height [m]", title="end of movement dotted")
-        axes[0].legend()
-        final = {k: out[k][:, -1] for k in ("joint_pos", "torso_pos", "torso_quat")}
-        self.draw_side_view(axes[2], final, labels)
-        axes[2].set_title(f"final poses, left legs (t = {t[-1]:.1f} s)")
-        return fig
-
-    def draw_side_view(
-        self, ax: Axes, state: Mapping[str, Tensor], labels: Sequence[str] = ()
-    ) -> None:
-        """Stick drawing in the x–z plane of ``N`` poses ``state`` (``joint_pos [N, 12]``,
-        ``torso_pos [N, 3]``, ``torso_quat [N, 4]``): terrain, torso outline and left legs."""
-        from torchpi2 import physics
-
-        ground = {"color": "0.75", "lw": 0}
-        ax.fill_between([-0.5, 0.0], [-0.3, -0.3], [0.0, 0.0], **ground)
-        ax.fill_between([self.gap, self.gap + 0.7], [-0.3, -0.3], [0.0, 0.0], **ground)
-        legs = [leg for leg in qd.LEG_NAMES if leg.endswith("left")]
-        frames = [f"{leg}_{part}" for leg in legs for part in ("thigh", "shank", "foot")]
-        points = self.world_points(state, frames)  # [N, 3 per leg, 3]
-        hx, hz = qd.TORSO_SIZE[0] / 2, qd.TORSO_SIZE[2] / 2
-        corners = torch.tensor(
-            [[hx, 0, hz], [hx, 0, -hz], [-hx, 0, -hz], [-hx, 0, hz], [hx, 0, hz]],
-            dtype=torch.float64,
-        )
-        quat = state["torso_quat"][:, None].expand(-1, len(corners), 4)
-        box = state["torso_pos"][:, None] + physics.quat_rotate(quat, corners)
-        for n in range(len(box)):
-            color = f"C{n}"
-            label = labels[n] if n < len(labels) else None
-            ax.plot(box[n, :, 0], box[n, :, 2], color=color, lw=2, label=label)
-            for leg in range(len(legs)):
-                p = points[n, 3 * leg : 3 * leg + 3]
-                ax.plot(p[:, 0], p[:, 2], "-o", color=color, ms=2, lw=1.5)
-        ax.set(xlim=(-0.35, 0.6), ylim=(-0.15, 0.35), xlabel="x [m]", ylabel="z [m]")
-        ax.set_aspect("equal")
-
     def sim_index(self, t: float) -> int:
         """Index of the simulated state at time ``t`` [s] (movement and hold)."""
         i = round(t / self.dmp.dt) - 1
         if not 0 <= i < self.dmp.n_steps + self.hold_steps:
             raise ValueError(f"time {t} s is outside the roll-out and its hold")
         return i
+
+    # ------------------------------------------------------------- pictures
+
+    def figure(self, rollouts: Mapping[str, Rollout]) -> Figure:
+        """Nose x and torso height against time, and a side view of the final poses."""
+        return dog_views.jump_figure(self, rollouts)
 
     def frames(
         self,
@@ -446,43 +270,6 @@ class Dog(Task):
         width: int = 320,
         renderer: str = "auto",
     ) -> np.ndarray:
-        """Images ``[N, height, width, 3]`` uint8 of one roll-out (``[T, 12]``) at ``times`` [s].
-
-        ``renderer``: ``"mujoco"`` (MuJoCo's renderer from the side, :data:`CAMERA`; needs an
-        OpenGL context, headless ``MUJOCO_GL=egl`` set before mujoco is first imported),
-        ``"drawn"`` (a matplotlib side view from the kinematics) or ``"auto"`` (MuJoCo where it
-        works, else drawn).
-        """
-        from torchpi2 import physics
-
-        if renderer not in ("auto", "mujoco", "drawn"):
-            raise ValueError(f"renderer must be auto, mujoco or drawn, got {renderer!r}")
-        pos = rollout.position.detach().cpu()[None]
-        out = self.simulate(Rollout(pos, pos, pos))
-        index = [self.sim_index(t) for t in times]
-        if renderer != "drawn":
-            try:
-                return physics.render_frames(
-                    self.sim.model, out["qpos"][0, index], height=height, width=width, **CAMERA
-                )
-            except Exception:  # no OpenGL context (mujoco.FatalError) or no EGL library
-                if renderer == "mujoco":
-                    raise
-        return self.drawn_frames(out, index, height, width)
-
-    def drawn_frames(
-        self, out: Mapping[str, Tensor], index: Sequence[int], height: int, width: int
-    ) -> np.ndarray:
-        """The matplotlib fallback of :meth:`frames`: side views of roll-out 0 of ``out``."""
-        import matplotlib.pyplot as plt
-
-        images = []
-        for i in index:
-            fig, ax = plt.subplots(figsize=(width / 80, height / 80), dpi=80)
-            state = {k: out[k][0, i][None] for k in ("joint_pos", "torso_pos", "torso_quat")}
-            self.draw_side_view(ax, state)
-            ax.set_title(f"t = {float(out['time'][i]):.2f} s", fontsize=8)
-            fig.canvas.draw()
-            images.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
-            plt.close(fig)
-        return np.stack(images)
+        """Images ``[N, height, width, 3]`` uint8 of one roll-out at ``times`` [s]
+        (:func:`torchpi2.tasks.dog_views.frames`)."""
+        return dog_views.frames(self, rollout, times, height, width, renderer)

@@ -78,7 +78,7 @@ def planar_arm_urdf(dof: int, total_length: float = 1.0) -> str:
     * ``ee`` is attached by the fixed joint ``ee_joint`` at the tip of ``link_dof``
       (``x = l`` in its frame), so with joint angles ``q`` the end-effector is at
       ``x = l Σ_i cos(Σ_{j≤i} q_j)``, ``y = l Σ_i sin(Σ_{j≤i} q_j)``, ``z = 0``
-      (see :func:`torchpi2.kinematics.planar_positions`).
+      (see :func:`torchpi2.robots.kinematics.planar_positions`).
     * Every revolute joint has limits ``[-π, π]``, effort 10 N·m and velocity 10 rad/s.
     * Each link is a uniform rod of 1 kg/m (inertial at its midpoint), drawn as a cylinder of
       radius ``l / 10`` along x, with a box of the same extent as collision geometry; the base
