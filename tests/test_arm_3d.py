@@ -13,7 +13,7 @@ import torch
 from conftest import pi2_for
 
 from torchpi2.dmp import Rollout
-from torchpi2.kinematics import KinematicChain, URDFError
+from torchpi2.robots import KinematicChain, URDFError
 from torchpi2.tasks import Arm
 
 ROOT = Path(__file__).resolve().parents[1]

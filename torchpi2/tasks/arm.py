@@ -39,6 +39,9 @@ import torch
 from torch import Tensor
 
 from torchpi2.dmp import DMP, Rollout
+from torchpi2.robots.ik import inverse_kinematics
+from torchpi2.robots.kinematics import KinematicChain
+from torchpi2.robots.urdf import URDFError, load_urdf, urdf_file
 from torchpi2.tasks.base import Task, theta_weight
 
 if TYPE_CHECKING:
@@ -47,18 +50,13 @@ if TYPE_CHECKING:
     import yourdfpy
     from matplotlib.figure import Figure
 
-    from torchpi2.kinematics import KinematicChain
-
-URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
-"""The repository's (and an editable install's) ``urdf/`` folder, beside ``torchpi2/``."""
-
 DEFAULT_DOF = 2
 """DOFs of the arm when neither ``dof`` nor ``urdf`` is given."""
 
 
 def arm_urdf_path(dof: int) -> Path:
-    """``urdf/planar_arm_{dof}.urdf`` of the repository, whatever the working directory."""
-    return URDF_DIR / f"planar_arm_{dof}.urdf"
+    """The shipped ``urdf/planar_arm_{dof}.urdf``, whatever the working directory."""
+    return urdf_file(f"planar_arm_{dof}.urdf")
 
 
 def semicircle_goal(dof: int) -> list[float]:
@@ -114,8 +112,6 @@ def _end_effector_link(
     path: Path, urdf: yourdfpy.URDF, ee: str | None, end_effector: str | None
 ) -> str:
     """The end-effector link named by ``ee`` (or ``end_effector``), default ``ee``; checked."""
-    from torchpi2.kinematics import URDFError
-
     if ee is not None and end_effector is not None and ee != end_effector:
         raise ValueError(f"ee={ee!r} and end_effector={end_effector!r}: give one of them")
     name = ee if ee is not None else end_effector
@@ -175,7 +171,7 @@ class Arm(Task):
             clamped into the joint limits. Must lie within the limits.
         goal_joints: goal posture ``[d]``, within the limits.
         goal_xyz: goal as an end-effector position ``(x, y, z)``, solved once by
-            :func:`~torchpi2.kinematics.inverse_kinematics` from the start posture (the residual
+            :func:`~torchpi2.robots.ik.inverse_kinematics` from the start posture (the residual
             is :attr:`goal_residual`). Without ``goal_joints`` and ``goal_xyz`` the goal is the
             semicircle of :func:`semicircle_goal`, clamped into the limits.
         limit_weight: weight of the squared excursion outside the joint limits per time step
@@ -190,7 +186,7 @@ class Arm(Task):
         ValueError: ``dof`` and ``urdf`` disagree, ``dof`` is not a positive integer, a posture
             or point has the wrong length, is not finite or lies outside the limits, the goal is
             unreachable (the message gives the IK residual and the chain's reach), or the URDF
-            is not usable (:class:`~torchpi2.kinematics.URDFError`, naming the file: missing,
+            is not usable (:class:`~torchpi2.robots.urdf.URDFError`, naming the file: missing,
             malformed, no such end-effector link, no movable joint moves it).
     """
 
@@ -223,9 +219,6 @@ class Arm(Task):
         dtype: torch.dtype = torch.float64,
         device: torch.device | str = "cpu",
     ) -> None:
-        # Imported here: pytorch-kinematics and yourdfpy add a second to `import torchpi2`.
-        from torchpi2.kinematics import KinematicChain, URDFError, load_urdf
-
         if dof is not None and (isinstance(dof, bool) or not isinstance(dof, int) or dof < 1):
             raise ValueError(f"dof must be a positive integer, got {dof!r}")
         if urdf is None:
@@ -313,8 +306,6 @@ class Arm(Task):
 
     def _solve_goal(self, model: yourdfpy.URDF, target: Tensor, start: Tensor) -> Tensor:
         """Joint goal putting the end-effector at ``target [3]`` (IK from ``start``)."""
-        from torchpi2.kinematics import inverse_kinematics
-
         q, err = inverse_kinematics(
             self.chain, target[None], start, iterations=300, tol=1e-7, return_error=True
         )
@@ -353,8 +344,6 @@ class Arm(Task):
     @cached_property
     def link_chain(self) -> KinematicChain:
         """Chain with every link from the root to the end-effector as a frame (for drawing)."""
-        from torchpi2.kinematics import KinematicChain
-
         return KinematicChain(
             self.urdf_path,
             self.links,
