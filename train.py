@@ -166,7 +166,15 @@ def parser() -> argparse.ArgumentParser:
         type=numbers(),
         metavar="Q1,...,Qd",
         help="arm: goal posture, within the joint limits. Joint positions outside the URDF's "
-        "limits are penalised in the cost (not clamped); continuous joints have none",
+        "limits are penalised in the cost (not clamped, see --limit-weight); continuous joints "
+        "have none",
+    )
+    p.add_argument(
+        "--limit-weight",
+        type=non_negative_float,
+        metavar="W",
+        help="arm: weight of the squared excursion outside the joint limits per time step; "
+        "0 switches it off (default: 1e8 with --urdf, 0 for the paper's arms of --dof)",
     )
     p.add_argument(
         "--goal-xyz",
@@ -226,6 +234,7 @@ def main(argv: list[str] | None = None) -> int:
                 ("start_joints", args.start_joints),
                 ("goal_joints", args.goal_joints),
                 ("goal_xyz", args.goal_xyz),
+                ("limit_weight", args.limit_weight),
             )
             if value is not None
         },

@@ -244,6 +244,13 @@ def test_via_point_in_3d_and_the_limit_penalty(arm: Arm) -> None:
     torch.testing.assert_close(extra[:, off], torch.full((3, T - 1), 1e8 * 0.1**2, dtype=F64))
     assert arm.limit_excess(outside)[..., 1].max().item() == pytest.approx(0.1)
     assert arm.limit_excess(outside)[..., 3].max().item() == 0.0
+    # the paper's arms (Section 5.3) have no joint limits unless asked for
+    planar = Arm(dof=2)
+    beyond = torch.full((1, T, 2), 4.0, dtype=F64)
+    assert planar.limit_weight == 0.0 and arm.limit_weight == 1e8
+    off = planar.cost(Rollout(beyond, beyond, beyond))
+    on = Arm(dof=2, limit_weight=1.0).cost(Rollout(beyond, beyond, beyond))
+    torch.testing.assert_close(on - off, torch.full((1, T), 2 * (4 - math.pi) ** 2, dtype=F64))
 
 
 def test_via_needs_three_values_off_the_plane(tmp_path: Path) -> None:
@@ -347,9 +354,8 @@ def test_cli_bad_values_are_one_line(
 
 
 def test_cli_via_flags_on_other_tasks(tmp_path: Path, train_cli) -> None:
-    out = train_cli("--task", "reach", "--goal-xyz", "1,2,3", "--no-progress", cwd=tmp_path)
-    assert (
-        out.returncode == 1 and out.stderr.strip() == "error: task 'reach' does not take --goal-xyz"
-    )
+    out = train_cli("--task", "reach", "--limit-weight", "0", "--no-progress", cwd=tmp_path)
+    assert out.stderr.strip() == "error: task 'reach' does not take --limit-weight"
+    assert out.returncode == 1
     out = train_cli("--task", "viapoint", "--via", "0.2,0.3", "--no-progress", cwd=tmp_path)
     assert out.returncode == 1 and "via must be one number" in out.stderr

@@ -23,7 +23,9 @@ kinematics reaches (``goal_xyz``). The DOFs are the movable joints on the path f
 the end-effector; other branches (fingers, sensors) do not move it and are left out. Joint
 limits of the URDF are penalised: ``limit_weight`` Σ_i e²_i,t per time step, with e the distance
 of joint i outside [lower, upper] (zero inside them; continuous joints have no limits). The
-roll-out itself is not clamped, so the learner sees what it asked for and what that costs.
+roll-out itself is not clamped, so the learner sees what it asked for and what that costs. The
+paper's arms (chosen by ``dof``, without ``urdf``) have no joint limits in Section 5.3, and their
+±π limits in the URDF are not penalised by default: the reproduction stays the paper's task.
 """
 
 from __future__ import annotations
@@ -68,6 +70,9 @@ def semicircle_goal(dof: int) -> list[float]:
     """
     return [math.pi / (2 * dof)] + [math.pi / dof] * (dof - 1)
 
+
+LIMIT_WEIGHT = 1e8
+"""Default weight of the squared joint-limit excursion per time step for a robot's URDF."""
 
 IK_TOLERANCE = 1e-4
 """Largest inverse-kinematics residual [m] at which ``goal_xyz`` counts as reached."""
@@ -175,7 +180,9 @@ class Arm(Task):
             is :attr:`goal_residual`). Without ``goal_joints`` and ``goal_xyz`` the goal is the
             semicircle of :func:`semicircle_goal`, clamped into the limits.
         limit_weight: weight of the squared excursion outside the joint limits per time step
-            (penalised, not clamped; 0 switches it off).
+            (penalised, not clamped; 0 switches it off). Default :data:`LIMIT_WEIGHT` for a
+            URDF given by ``urdf``, 0 for the paper's arms chosen by ``dof`` (Section 5.3 has no
+            joint limits).
         duration, dt, n_basis: of the DMPs.
         dtype, device: of the DMPs and the kinematic chain.
 
@@ -212,7 +219,7 @@ class Arm(Task):
         start_joints: Sequence[float] | None = None,
         goal_joints: Sequence[float] | None = None,
         goal_xyz: Sequence[float] | None = None,
-        limit_weight: float = 1e8,
+        limit_weight: float | None = None,
         duration: float = 0.5,
         dt: float = 0.01,
         n_basis: int = 10,
@@ -280,6 +287,8 @@ class Arm(Task):
         self.via_index = self.step_index(via_time)
         self.acceleration_weight = float(acceleration_weight)
         self.theta_penalty = float(theta_penalty)
+        if limit_weight is None:
+            limit_weight = 0.0 if urdf is None else LIMIT_WEIGHT
         self.limit_weight = float(limit_weight)
         self._limited = self.limit_weight != 0 and bool((lower.isfinite() | upper.isfinite()).any())
         rank = torch.arange(d, 0, -1, **kw)  # d + 1 - i for i = 1..d
