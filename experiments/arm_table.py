@@ -26,18 +26,17 @@ Writes to ``experiments/results/``:
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
-from torchpi2.learners import UpdateError
+from torchpi2.jobs import TrainConfig, build
 from torchpi2.logging import TensorBoardLogger
-from torchpi2.plots import arm_paths, learning_curves, stroboscopic_arm
+from torchpi2.plots import arm_paths, stroboscopic_arm
+from torchpi2.report import curve, log_curves, rollouts_to, save_curves, significant
 from torchpi2.tasks import THETA_SCALE
-from torchpi2.training import TrainConfig, build_learner, build_task, fill_defaults
 
 LEARNERS = ("pi2", "reinforce", "gpomdp", "enac")
 LABELS = {"pi2": "PI²", "reinforce": "REINFORCE", "gpomdp": "PG (GPOMDP)", "enac": "NAC (eNAC)"}
@@ -65,8 +64,12 @@ learner is better: compare the ratios between learners."""
 
 
 def run(name: str, dof: int, runs: int, updates: int, seed: int) -> dict:
-    """Learn the ``dof``-DOF arm with ``name``'s settings; curves, final movement and timing."""
-    config = fill_defaults(
+    """Learn the ``dof``-DOF arm with ``name``'s settings; curves, final movement and timing.
+
+    A failed update (a diverging gradient learner) ends that learner's run; its curve is kept up
+    to the last good update and the table says where it stopped.
+    """
+    job = build(
         TrainConfig(
             task="arm",
             learner=name,
@@ -74,36 +77,23 @@ def run(name: str, dof: int, runs: int, updates: int, seed: int) -> dict:
             runs=runs,
             seed=seed,
             updates=updates,
+            dof=dof,
             progress=False,
-            task_options={"dof": dof},
         )
     )
-    task = build_task(config)
-    gen = torch.Generator().manual_seed(seed)
-    learner = build_learner(config, task, gen)
-    history, rollouts, failed = [learner.evaluate(task)], [0], None
-    start = time.perf_counter()
-    for _ in range(updates):
-        try:
-            metrics = learner.step(task, gen)
-        except UpdateError as err:  # keep the curve up to the last good update
-            failed = f"update {learner.updates + 1}: {err}"
-            break
-        history.append(metrics["cost"])
-        rollouts.append(learner.rollouts_done)
-    elapsed = time.perf_counter() - start
+    history = job.learn()
+    task = job.task
     with torch.no_grad():
-        final = task.rollout(learner.theta[0][None])
+        final = task.rollout(job.learner.theta[0][None])
         initial = task.rollout(task.initial_theta()[None])
     return {
-        "config": config,
-        "costs": torch.stack(history).numpy(),  # [U + 1, R]
-        "rollouts": np.array(rollouts),
+        "config": job.config,
+        "curve": curve(history),
         "final": final,
         "initial": initial,
         "task": task,
-        "seconds": elapsed,
-        "failed": failed,
+        "seconds": history.wall_time_s,
+        "failed": history.failure,
     }
 
 
@@ -146,24 +136,13 @@ def arm_image(dof: int, results: dict) -> np.ndarray:
     return image
 
 
-def rollouts_to(costs: np.ndarray, rollouts: np.ndarray, factor: float) -> str:
-    """Roll-outs until the mean cost first falls ``factor``× below its start ("—" if never)."""
-    mean = costs.mean(1)
-    hit = np.nonzero(mean <= mean[0] / factor)[0]
-    return "—" if hit.size == 0 else str(int(rollouts[hit[0]]))
-
-
-def fmt(mean: float, std: float) -> str:
-    return f"{mean:.3g} ± {std:.2g}"
-
-
 def table(all_results: dict[int, dict], args) -> str:
     """The markdown report."""
     dofs = list(all_results)
     learners = list(next(iter(all_results.values())))
     paper_col = {d: DOFS.index(d) for d in dofs if d in DOFS}
     final = {
-        (n, d): (float(r["costs"][-1].mean()), float(r["costs"][-1].std()))
+        (n, d): (float(r["curve"][1][-1].mean()), float(r["curve"][1][-1].std()))
         for d, res in all_results.items()
         for n, r in res.items()
     }
@@ -183,7 +162,7 @@ def table(all_results: dict[int, dict], args) -> str:
         cells = []
         for d in dofs:
             paper = PAPER[n][paper_col[d]] if d in paper_col else None
-            cells += [fmt(*final[n, d]), fmt(*paper) if paper else "—"]
+            cells += [significant(*final[n, d]), significant(*paper) if paper else "—"]
         lines.append(f"| {LABELS[n]} | " + " | ".join(cells) + " |")
     lines += [
         "",
@@ -221,22 +200,22 @@ def table(all_results: dict[int, dict], args) -> str:
         "### Speed, settings and wall time",
         "",
         "Roll-outs (per run) until the mean cost first falls 10× / 100× below its initial value "
-        "(— never); noise in θ units; wall time of the batch of runs on this machine's CPU.",
+        "(— never); noise std in θ units; wall time of the batch of runs on this machine's CPU.",
         "",
-        "| d | algorithm | noise | learning rate | initial cost | roll-outs to 10× lower "
+        "| d | algorithm | noise std | learning rate | initial cost | roll-outs to 10× lower "
         "| to 100× lower | final cost | wall time |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for d, res in all_results.items():
         for n, r in res.items():
-            c, lr = r["config"], r["config"].learning_rate
-            note = f" (stopped at {r['failed']})" if r["failed"] else ""
+            (rollouts, costs), c, lr = r["curve"], r["config"], r["config"].learning_rate
+            note = f" (stopped: {r['failed']})" if r["failed"] else ""
             lines.append(
-                f"| {d} | {LABELS[n]} | {c.noise:g} | {'—' if lr is None else f'{lr:g}'} "
-                f"| {r['costs'][0].mean():.3g} "
-                f"| {rollouts_to(r['costs'], r['rollouts'], 10)} "
-                f"| {rollouts_to(r['costs'], r['rollouts'], 100)} "
-                f"| {fmt(*final[n, d])}{note} | {r['seconds']:.1f} s |"
+                f"| {d} | {LABELS[n]} | {c.noise_std:g} | {'—' if lr is None else f'{lr:g}'} "
+                f"| {costs[0].mean():.3g} "
+                f"| {rollouts_to(costs, rollouts, 10)} "
+                f"| {rollouts_to(costs, rollouts, 100)} "
+                f"| {significant(*final[n, d])}{note} | {r['seconds']:.1f} s |"
             )
     lines += ["", CHOICES, ""]
     return "\n".join(lines)
@@ -265,29 +244,22 @@ def main() -> None:
         results = {}
         for name in args.learners:
             results[name] = r = run(name, d, args.runs, args.updates, args.seed)
-            status = f", stopped at {r['failed']}" if r["failed"] else ""
+            costs = r["curve"][1]
+            status = f", stopped: {r['failed']}" if r["failed"] else ""
             print(
-                f"{d:2d} DOFs {name:10s} noise {r['config'].noise:g} "
-                f"lr {r['config'].learning_rate}: {r['costs'][0].mean():.4g} → "
-                f"{fmt(r['costs'][-1].mean(), r['costs'][-1].std())} "
+                f"{d:2d} DOFs {name:10s} noise std {r['config'].noise_std:g} "
+                f"lr {r['config'].learning_rate}: {costs[0].mean():.4g} → "
+                f"{significant(costs[-1].mean(), costs[-1].std())} "
                 f"in {r['seconds']:.1f} s{status}",
                 flush=True,
             )
-            for step, value in zip(r["rollouts"], r["costs"].mean(1), strict=True):
-                board.log_scalars({f"dof_{d}/cost/{name}": float(value)}, int(step))
         all_results[d] = results
         title = f"Figure 3: {d}-DOF arm, 15 roll-outs per update"
-        curves = {LABELS[n]: (r["rollouts"], r["costs"]) for n, r in results.items()}
-        learning_curves(curves, title=title).savefig(out / f"arm_{d}_curves.png", dpi=80)
-        learning_curves(curves, title=title, log_y=True).savefig(
-            out / f"arm_{d}_curves_log.png", dpi=80
-        )
+        curves = {LABELS[n]: r["curve"] for n, r in results.items()}
+        save_curves(curves, out / f"arm_{d}_curves", title)
         paths_figure(d, results).savefig(out / f"arm_{d}_paths.png", dpi=80)
         plt.close("all")
-        board.log_figure(f"dof_{d}/learning_curves", learning_curves(curves, title=title), 0)
-        board.log_figure(
-            f"dof_{d}/learning_curves_log", learning_curves(curves, title=title, log_y=True), 0
-        )
+        log_curves(board, curves, title, prefix=f"dof_{d}/")
         board.log_figure(f"dof_{d}/paths", paths_figure(d, results), 0)
         board.log_image(f"dof_{d}/arm_pi2", arm_image(d, results), 0)
     report = table(all_results, args)

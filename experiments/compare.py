@@ -16,16 +16,12 @@ the initial cost, final cost mean ± std) and TensorBoard logs under ``results/t
 from __future__ import annotations
 
 import argparse
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-import torch
-
+from torchpi2.jobs import TrainConfig, build
 from torchpi2.logging import TensorBoardLogger
-from torchpi2.plots import learning_curves
-from torchpi2.training import TrainConfig, build_learner, build_task, fill_defaults
+from torchpi2.report import curve, log_curves, markdown_table, rollouts_to, save_curves
 
 
 @dataclass(frozen=True)
@@ -66,7 +62,7 @@ FIGURES = {
 
 def run(name: str, figure: Figure, runs: int, seed: int) -> dict:
     """Learn ``figure``'s task with learner ``name``; curves and the final movement."""
-    config = fill_defaults(
+    job = build(
         TrainConfig(
             task=figure.task,
             learner=name,
@@ -77,31 +73,16 @@ def run(name: str, figure: Figure, runs: int, seed: int) -> dict:
             progress=False,
         )
     )
-    task = build_task(config)
-    gen = torch.Generator().manual_seed(seed)
-    learner = build_learner(config, task, gen)
-    rollouts = [0]
-    start = time.perf_counter()
-    costs = learner.learn(
-        task, figure.updates, gen, callback=lambda lrn, _: rollouts.append(lrn.rollouts_done)
-    )
-    elapsed = time.perf_counter() - start
+    history = job.learn()
+    task = job.task
     return {
-        "config": config,
-        "costs": costs.numpy(),  # [U + 1, R]
-        "rollouts": np.array(rollouts),
-        "final": task.rollout(learner.theta[0][None]),
+        "config": job.config,
+        "curve": curve(history),
+        "final": task.rollout(job.learner.theta[0][None]),
         "initial": task.rollout(task.initial_theta()[None]),
         "task": task,
-        "seconds": elapsed,
+        "seconds": history.wall_time_s,
     }
-
-
-def rollouts_to(costs: np.ndarray, rollouts: np.ndarray, factor: float) -> str:
-    """Roll-outs until the mean cost first falls ``factor``× below its start ("—" if never)."""
-    mean = costs.mean(1)
-    hit = np.nonzero(mean <= mean[0] / factor)[0]
-    return "—" if hit.size == 0 else str(int(rollouts[hit[0]]))
 
 
 def main() -> None:
@@ -122,45 +103,51 @@ def main() -> None:
             )
         results = {name: run(name, figure, args.runs, args.seed) for name in figure.learners}
         title = f"Figure {key}: {figure.task}, {figure.rollouts} roll-outs per update"
-        curves = {n: (r["rollouts"], r["costs"]) for n, r in results.items()}
-        learning_curves(curves, title=title).savefig(out / f"figure_{key}.png", dpi=80)
-        learning_curves(curves, title=title, log_y=True).savefig(
-            out / f"figure_{key}_log.png", dpi=80
-        )
+        curves = {n: r["curve"] for n, r in results.items()}
+        save_curves(curves, out / f"figure_{key}", title)
         task = next(iter(results.values()))["task"]
         movements = {"initial": next(iter(results.values()))["initial"]}
         movements.update({n: r["final"] for n, r in results.items()})
-        traj = task.figure(movements)
-        traj.savefig(out / f"figure_{key}_trajectories.png", dpi=80)
+        task.figure(movements).savefig(out / f"figure_{key}_trajectories.png", dpi=80)
         board = TensorBoardLogger(out / "tb" / f"figure_{key}")
-        for name, r in results.items():
-            mean = r["costs"].mean(1)
-            for step, value in zip(r["rollouts"], mean, strict=True):
-                board.log_scalars({f"cost/{name}": float(value)}, int(step))
-        board.log_figure("learning_curves", learning_curves(curves, title=title), 0)
-        board.log_figure("learning_curves_log", learning_curves(curves, title=title, log_y=True), 0)
+        log_curves(board, curves, title)
         board.log_figure("trajectories", task.figure(movements), 0)
+        rows = []
+        for name, r in results.items():
+            (rollouts, costs), c = r["curve"], r["config"]
+            rows.append(
+                [
+                    name,
+                    f"{c.noise_std:g}",
+                    "—" if c.learning_rate is None else f"{c.learning_rate:g}",
+                    rollouts_to(costs, rollouts, 10),
+                    rollouts_to(costs, rollouts, 100),
+                    f"{costs[0].mean():.4g}",
+                    f"{costs[-1].mean():.4g} ± {costs[-1].std():.2g}",
+                    f"{r['seconds']:.1f} s",
+                ]
+            )
+        header = [
+            "learner",
+            "noise std",
+            "learning rate",
+            "roll-outs to 10× lower",
+            "to 100× lower",
+            "initial cost",
+            "final cost (mean ± std)",
+            "time",
+        ]
         lines = [
             f"### {title}",
             "",
             f"{args.runs} runs per learner, {figure.updates} updates, seed {args.seed}; "
             f"`python experiments/compare.py --figure {key}`.",
             "",
-            "| learner | noise | learning rate | roll-outs to 10× lower | to 100× lower "
-            "| initial cost | final cost (mean ± std) | time |",
-            "|---|---|---|---|---|---|---|---|",
+            *markdown_table(header, rows),
+            "",
+            f"Paper: {figure.claim}",
+            "",
         ]
-        for name, r in results.items():
-            c, lr = r["config"], r["config"].learning_rate
-            lines.append(
-                f"| {name} | {c.noise:g} | {'—' if lr is None else f'{lr:g}'} "
-                f"| {rollouts_to(r['costs'], r['rollouts'], 10)} "
-                f"| {rollouts_to(r['costs'], r['rollouts'], 100)} "
-                f"| {r['costs'][0].mean():.4g} "
-                f"| {r['costs'][-1].mean():.4g} ± {r['costs'][-1].std():.2g} "
-                f"| {r['seconds']:.1f} s |"
-            )
-        lines += ["", f"Paper: {figure.claim}", ""]
         board.log_text("results", "\n".join(lines))
         board.close()
         (out / f"figure_{key}.md").write_text("\n".join(lines))

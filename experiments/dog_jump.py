@@ -18,7 +18,7 @@ once as one batch. Writes to ``--out`` (``experiments/results/dog/``):
   ``--tb`` (``experiments/results/tb/dog/``, not committed).
 
 ``--sweep`` instead learns ``--runs`` runs for each noise std with seeds 0 and 1 and writes
-``sweep.md``: how the task's ``default_noise`` was chosen.
+``sweep.md``: how the task's ``default_noise_std`` was chosen.
 """
 
 from __future__ import annotations
@@ -36,10 +36,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
+from torchpi2.jobs import TrainConfig, build
+from torchpi2.learners import Callback, History, Learner
 from torchpi2.logging import TensorBoardLogger
 from torchpi2.plots import learning_curves
+from torchpi2.report import curve, mean_std
 from torchpi2.tasks.dog import Dog
-from torchpi2.training import TrainConfig, build_learner, fill_defaults
 
 FRAME_TIMES = (0.3, 0.45, 0.55, 0.65, 0.8, 2.0)
 """Times [s] of the frames of Figure 5: crouch, push, flight, tuck, landing, at rest."""
@@ -48,34 +50,37 @@ PAPER_PROGRESS = "about 15 cm more forward progress"
 PAPER_ACROSS = "yes: the entire body comes to rest across"
 
 
-def learn(task: Dog, runs: int, seed: int, noise: float | None, track: bool = True) -> dict:
+class TrackDistance(Callback):
+    """The jump distance of the noiseless θ after every update, ``[R]`` arrays."""
+
+    def __init__(self, task: Dog, learner: Learner) -> None:
+        self.task = task
+        self.distance = [task.evaluate_theta(learner.theta)["distance"].numpy()]
+
+    def after_update(self, learner: Learner, metrics: dict, history: History) -> None:
+        self.distance.append(self.task.evaluate_theta(learner.theta)["distance"].numpy())
+
+
+def learn(task: Dog, runs: int, seed: int, noise_std: float | None, track: bool = True) -> dict:
     """``runs`` PI² runs with the task's defaults, learned as one batch.
 
     Returns the config, the learner, noiseless costs ``[U + 1, R]``, trials after each update
     ``[U + 1]``, with ``track`` the jump distance of the noiseless θ ``[U + 1, R]``, and the time
     spent in the updates (ask, roll-outs, tell, noiseless evaluation) in seconds.
     """
-    config = fill_defaults(TrainConfig(task="dog", runs=runs, seed=seed, noise=noise))
-    gen = torch.Generator().manual_seed(seed)
-    learner = build_learner(config, task, gen)
-    trials, costs, distance, seconds = [0], [learner.evaluate(task)], [], 0.0
-    if track:
-        distance.append(task.evaluate_theta(learner.theta)["distance"].numpy())
-    for _ in range(config.updates):
-        start = time.perf_counter()
-        metrics = learner.step(task, gen)
-        seconds += time.perf_counter() - start
-        costs.append(metrics["cost"])
-        trials.append(learner.rollouts_done)
-        if track:
-            distance.append(task.evaluate_theta(learner.theta)["distance"].numpy())
+    job = build(TrainConfig(task="dog", runs=runs, seed=seed, noise_std=noise_std), task=task)
+    tracker = TrackDistance(task, job.learner) if track else None
+    history = job.learn(callbacks=[tracker] if tracker else ())
+    if history.failure is not None:
+        raise RuntimeError(history.failure)
+    trials, costs = curve(history)
     return {
-        "config": config,
-        "learner": learner,
-        "costs": torch.stack(costs).numpy(),
-        "trials": np.array(trials),
-        "distance": np.array(distance),
-        "seconds": seconds,
+        "config": job.config,
+        "learner": job.learner,
+        "costs": costs,
+        "trials": trials,
+        "distance": np.array(tracker.distance if tracker else []),
+        "seconds": history.wall_time_s,
     }
 
 
@@ -84,11 +89,6 @@ def outcome(task: Dog, theta: torch.Tensor) -> dict[str, list]:
     o = task.evaluate_theta(theta)
     keys = ("distance", "success", "all_across", "feet_in_gap")
     return {k: o[k].tolist() for k in keys}
-
-
-def mean_std(values: list[float] | np.ndarray, scale: float = 1.0, digits: int = 3) -> str:
-    a = np.asarray(values, dtype=float) * scale
-    return f"{a.mean():.{digits}f} ± {a.std():.{digits}f}"
 
 
 def frames_figure(rows: dict[str, np.ndarray]) -> plt.Figure:
@@ -138,10 +138,10 @@ def reproduce(args: argparse.Namespace) -> None:
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     task = Dog()
-    build = time.perf_counter() - start
-    res = learn(task, args.runs, args.seed, args.noise)
+    build_s = time.perf_counter() - start
+    res = learn(task, args.runs, args.seed, args.noise_std)
     wall = time.perf_counter() - start
-    single = learn(task, 1, args.seed + 1000, args.noise, track=False)["seconds"]
+    single = learn(task, 1, args.seed + 1000, args.noise_std, track=False)["seconds"]
     learner, config = res["learner"], res["config"]
     costs, trials, distance = res["costs"], res["trials"], res["distance"]
     seed_theta = task.initial_theta()
@@ -180,7 +180,7 @@ def reproduce(args: argparse.Namespace) -> None:
         "seed": args.seed,
         "updates": config.updates,
         "trials_per_run": int(trials[-1]),
-        "noise": config.noise,
+        "noise_std": config.noise_std,
         "cost_mean": mean.tolist(),
         "cost_std": costs.std(1).tolist(),
         "distance_mean": distance.mean(1).tolist(),
@@ -193,7 +193,7 @@ def reproduce(args: argparse.Namespace) -> None:
         "distance_gain": gain.tolist(),
         "frames_run": pick,
         "renderer": renderer,
-        "task_build_s": build,
+        "task_build_s": build_s,
         "wall_time_s": wall,
         "learning_time_all_runs_s": res["seconds"],
         "learning_time_one_run_s": single,
@@ -244,7 +244,7 @@ def reproduce(args: argparse.Namespace) -> None:
         "### Section 5.4: robot dog jumping a 14 cm gap (Figures 4b, 5)",
         "",
         f"PI², {n} runs × {trials[-1]} trials ({config.updates} updates: 10 roll-outs, then the "
-        f"best 5 kept and 5 new), noise {config.noise:g}, seed {args.seed}; "
+        f"best 5 kept and 5 new), noise {config.noise_std:g}, seed {args.seed}; "
         "`python experiments/dog_jump.py`. Jump distance = nose x displacement, measured after "
         f"the 1 s movement and a {hold:.1f} s hold of its last pose; frames by {renderer}.",
         "",
@@ -310,7 +310,7 @@ def sweep(args: argparse.Namespace) -> None:
     lines += [
         "",
         f"Largest noise at which every run of both seeds beat the seed jump: {largest}; the "
-        f"task's `default_noise`: {Dog.default_noise:g}.",
+        f"task's `default_noise_std`: {Dog.default_noise_std:g}.",
     ]
     (out / "sweep.md").write_text("\n".join([*lines, ""]))
     task.close()
@@ -320,7 +320,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=10, help="runs learned as one batch")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--noise", type=float, help="exploration std; default: the task's")
+    parser.add_argument("--noise-std", type=float, help="exploration std; default: the task's")
     parser.add_argument("--out", default="experiments/results/dog")
     parser.add_argument("--tb", default="experiments/results/tb/dog", help="TensorBoard dir")
     parser.add_argument("--sweep", metavar="S1,S2,...", help="noise values to compare instead")

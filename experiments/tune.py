@@ -30,9 +30,9 @@ from pathlib import Path
 
 import torch
 
-from torchpi2.learners import LEARNERS, GradientLearner, UpdateError
+from torchpi2.jobs import TrainConfig, accepted_options, build
+from torchpi2.learners import LEARNERS, GradientLearner
 from torchpi2.tasks import TASKS
-from torchpi2.training import accepted_options
 
 NOISES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0)
 RATES = {
@@ -47,28 +47,29 @@ POWER = {"reuse": (5, 10), "reward_temperature": (1e2, 1e3, 1e4, 1e5)}
 
 
 def score(
-    learner_name: str, task_name: str, noise: float, rate: float | None, extra: dict, args
+    learner_name: str, task_name: str, noise_std: float, rate: float | None, extra: dict, args
 ) -> dict:
     """Learn with one setting; return its score and summary numbers."""
-    options = dict(extra.get("task", {}))
-    if args.dof is not None:
-        options["dof"] = args.dof
-    task = TASKS[task_name](**options)
-    gen = torch.Generator().manual_seed(args.seed)
-    theta = task.initial_theta()
-    theta = theta + 0.1 * torch.randn((args.runs, *theta.shape), generator=gen, dtype=theta.dtype)
-    cls = LEARNERS[learner_name]
-    kwargs = {"rollouts": args.rollouts, "noise_std": noise, "control_weight": task.control_weight}
-    if rate is not None:
-        kwargs["learning_rate"] = rate
-    if cls.uses_log_reward:
-        kwargs["log_reward"] = task.log_reward
-        kwargs["reuse"] = extra["reuse"]
-    learner = cls(task.dmp, theta, **kwargs)
-    try:
-        costs = learner.learn(task, args.updates, gen)  # [U + 1, R]
-    except UpdateError:
+    job = build(
+        TrainConfig(
+            task=task_name,
+            learner=learner_name,
+            updates=args.updates,
+            rollouts=args.rollouts,
+            runs=args.runs,
+            seed=args.seed,
+            noise_std=noise_std,
+            learning_rate=rate,
+            reuse=extra.get("reuse", 0),
+            dof=args.dof,
+            task_options=dict(extra.get("task", {})),
+            progress=False,
+        )
+    )
+    history = job.learn()
+    if history.failure is not None:
         return {"score": math.inf, "final": math.nan, "status": "unstable (non-finite)"}
+    costs = history.costs  # [U + 1, R]
     if not bool(torch.isfinite(costs).all()) or bool((costs[-1] > costs[0]).any()):
         return {"score": math.inf, "final": float(costs[-1].mean()), "status": "unstable"}
     return {
@@ -130,7 +131,7 @@ def main() -> None:
         f"seed {args.seed}; score = mean log10 noiseless cost over updates and runs (lower is "
         f"better). `{command}` took {elapsed:.0f} s.",
         "",
-        "| learner | noise | learning rate | other | score | final cost | status |",
+        "| learner | noise std | learning rate | other | score | final cost | status |",
         "|---|---|---|---|---|---|---|",
     ]
     for name, noise, rate, extra, result in sorted(rows, key=lambda r: (r[0], r[4]["score"])):
@@ -144,7 +145,7 @@ def main() -> None:
     print(f"best settings on {label} ({elapsed:.0f} s):")
     for name, (value, noise, rate, extra, final) in best.items():
         print(
-            f"  {name:10s} noise {noise:g}  learning rate {rate}  {describe(extra)}  "
+            f"  {name:10s} noise std {noise:g}  learning rate {rate}  {describe(extra)}  "
             f"score {value:.3f}  final {final:.4g}"
         )
 

@@ -104,7 +104,7 @@ def main() -> None:
             max(3, args.repeat // 4),
         )
         delta = loop_update(learner, ask.noise, costs)
-        check = learner._delta(ask.noise, costs, learner.step_costs(ask.noise, costs))[0]
+        check = learner._delta(ask.noise, costs, learner.immediate_costs(ask.noise, costs))[0]
         assert torch.allclose(delta, check, rtol=1e-6, atol=1e-6 * float(check.abs().max())), (
             "loop and batched PI² disagree"
         )

@@ -5,7 +5,6 @@ import sys
 from pathlib import Path
 
 import pytest
-import torch
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -28,19 +27,12 @@ def train_cli():
 
 
 def pi2_for(task, runs: int = 5, seed: int = 0):
-    """PI² with the task's default roll-outs, reuse and noise, from θ + N(0, 0.1²) per run (as
-    ``train.py`` starts it); returns the learner and its seeded generator."""
-    from torchpi2 import PI2
+    """PI² with the task's default roll-outs, reuse and noise std, from θ + N(0, 0.1²) per run,
+    built as ``train.py`` builds it; returns the learner and its seeded generator."""
+    from torchpi2.jobs import TrainConfig, build
 
-    gen = torch.Generator().manual_seed(seed)
-    theta = task.initial_theta()
-    theta = theta + 0.1 * torch.randn(runs, *theta.shape, generator=gen, dtype=theta.dtype)
-    learner = PI2(
-        task.dmp,
-        theta,
-        rollouts=task.default_rollouts,
-        reuse=task.default_reuse,
-        noise_std=task.default_noise,
-        control_weight=task.control_weight,
+    config = TrainConfig(
+        task=task.name, runs=runs, seed=seed, noise_std=type(task).default_noise_std
     )
-    return learner, gen
+    job = build(config, task)
+    return job.learner, job.generator

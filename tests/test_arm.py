@@ -12,7 +12,7 @@ import torch
 from conftest import pi2_for
 
 from torchpi2 import PI2
-from torchpi2.dmp import Rollout
+from torchpi2.dmp import Trajectory
 from torchpi2.robots import URDFError, planar_arm_urdf, planar_positions
 from torchpi2.tasks import TASKS, THETA_SCALE, Arm
 from torchpi2.tasks.arm import arm_urdf_path, semicircle_goal
@@ -29,7 +29,7 @@ def learn(task: Arm, updates: int, runs: int = 5, seed: int = 0) -> tuple[PI2, t
     """PI² with the task's defaults from θ + N(0, 0.1²) per run, as train.py builds it; the
     learner and its noiseless costs ``[updates + 1, runs]``."""
     learner, gen = pi2_for(task, runs, seed)
-    return learner, learner.learn(task, updates, gen)
+    return learner, learner.learn(task, updates, gen).costs
 
 
 def via_miss(task: Arm, learner: PI2) -> torch.Tensor:
@@ -49,7 +49,7 @@ def test_cost_is_eq_39(arms: dict[int, Arm], dof: int) -> None:
     kw = {"dtype": torch.float64, "generator": gen}
     position = torch.rand(4, 3, T, dof, **kw) * 2 - 1
     acc = torch.randn(4, 3, T, dof, **kw) * 30
-    q = task.cost(Rollout(position, torch.zeros_like(position), acc))
+    q = task.cost(Trajectory(position, torch.zeros_like(position), acc))
     assert q.shape == (4, 3, T)
 
     rank = torch.tensor([dof + 1 - i for i in range(1, dof + 1)], dtype=torch.float64)
@@ -90,7 +90,7 @@ def test_via_point_and_time_are_parameters() -> None:
     task = Arm(dof=2, via=(0.2, 0.6), via_time=0.25)
     assert task.via_index == 24
     q = torch.zeros(1, task.dmp.n_steps, 2, dtype=torch.float64)
-    cost = task.cost(Rollout(q, q, q))
+    cost = task.cost(Trajectory(q, q, q))
     assert cost.nonzero().tolist() == [[0, 24]]
     assert cost[0, 24].item() == pytest.approx(1e8 * ((1 - 0.2) ** 2 + 0.6**2))
     assert task.describe()["via"] == "(0.2, 0.6)" and task.describe()["via_time"] == 0.25
@@ -128,10 +128,9 @@ def test_goal_is_a_semicircle_touching_the_y_axis(arms: dict[int, Arm], dof: int
     )
 
 
-def test_registered_with_one_noise_for_all_dofs(arms: dict[int, Arm]) -> None:
+def test_registered_with_two_dofs_by_default() -> None:
     assert TASKS["arm"] is Arm
-    assert Arm().dmp.dof == 2  # default
-    assert len({type(t).default_noise for t in arms.values()}) == 1
+    assert Arm().dmp.dof == 2
 
 
 def test_any_planar_urdf(tmp_path: Path) -> None:
@@ -218,8 +217,8 @@ def test_cli_arm_run_writes_summary(tmp_path: Path, train_cli) -> None:
     (run_dir,) = (tmp_path / "tmp").iterdir()
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["task"] == "arm" and len(summary["costs"]) == 4
-    assert summary["config"]["task_options"] == {"dof": 2}
-    assert summary["config"]["noise"] == Arm.default_noise
+    assert summary["config"]["dof"] == 2
+    assert summary["config"]["noise_std"] == Arm.default_noise_std
 
 
 @pytest.mark.parametrize(

@@ -96,7 +96,7 @@ def test_active_noise_is_held_on_the_most_active_basis_function():
     assert torch.equal(value[..., 1:, :][..., same, :], value[..., :-1, :][..., same, :])
     assert bool((value[..., 1:, :][..., ~same, :] != value[..., :-1, :][..., ~same, :]).all())
     # Per-DOF std: 35 draws × 10 segments per DOF is enough to tell 2 from 3.
-    per_dof = noise.sum(-1)[:, :, sampler.draw_steps].std(dim=(0, 1, 2))
+    per_dof = noise.sum(-1)[:, :, sampler.draw_starts].std(dim=(0, 1, 2))
     assert 1.6 < per_dof[0] < 2.4 and 2.5 < per_dof[1] < 3.5
 
 

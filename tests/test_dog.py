@@ -183,8 +183,8 @@ def test_falling_into_the_gap_costs_more_than_the_seed(task):
 def test_short_pi2_run_improves_the_jump(task):
     learner, gen = pi2_for(task, runs=4)
     theta = learner.theta.clone()
-    costs = learner.learn(task, 6, gen)  # 10 + 5 × 5 = 35 trials
-    assert learner.rollouts_done == 35
+    costs = learner.learn(task, 6, gen).costs  # 10 + 5 × 5 = 35 trials
+    assert learner.total_rollouts == 35
     # Measured on seeds 0-2: cost × 0.87-0.91, distance + 2.0-2.9 cm on average.
     assert costs[-1].mean() < 0.95 * costs[0].mean()
     before = task.evaluate_theta(theta)["distance"]
@@ -229,5 +229,5 @@ def test_train_cli_runs_the_dog_task(tmp_path, train_cli):
     assert "pi2 on dog: cost" in out.stdout
     (run_dir,) = tmp_path.iterdir()
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["rollouts"] == [0, 10, 15]  # 10 first, then 5 new with 5 reused
+    assert summary["total_rollouts"] == [0, 10, 15]  # 10 first, then 5 new with 5 reused
     assert len(summary["costs"]) == 3 and summary["initial_cost"] > 0

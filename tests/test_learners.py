@@ -5,9 +5,9 @@ import torch
 
 from torchpi2 import Reach, ViaPoint
 from torchpi2.dmp import DMP
+from torchpi2.jobs import TrainConfig, TrainingError, build, fill_defaults
 from torchpi2.learners import ENAC, GPOMDP, LEARNERS, PoWER, Reinforce
 from torchpi2.learners.exploration import NoiseSampler
-from torchpi2.training import TrainConfig, TrainingError, build_learner, build_task, fill_defaults
 
 F64 = torch.float64
 
@@ -102,10 +102,8 @@ def test_enac_needs_enough_rollouts():
 
 
 def test_enac_too_few_rollouts_through_train_is_one_clear_error():
-    config = fill_defaults(TrainConfig(task="reach", learner="enac", rollouts=2))
-    task = build_task(config)
     with pytest.raises(TrainingError, match="enac needs at least 11 roll-outs per update"):
-        build_learner(config, task, torch.Generator().manual_seed(0))
+        build(TrainConfig(task="reach", learner="enac", rollouts=2))
 
 
 def test_power_refuses_a_task_without_probability_like_reward():
@@ -116,9 +114,8 @@ def test_power_refuses_a_task_without_probability_like_reward():
         PoWER(
             task.dmp, task.initial_theta(), rollouts=15, noise_std=10.0, log_reward=task.log_reward
         )
-    config = fill_defaults(TrainConfig(task="reach", learner="power"))
     with pytest.raises(TrainingError, match="power needs a task"):
-        build_learner(config, build_task(config), torch.Generator().manual_seed(0))
+        build(TrainConfig(task="reach", learner="power"))
 
 
 def test_power_update_is_invariant_to_the_reward_scale():
@@ -144,17 +141,15 @@ def test_gradient_learners_refuse_reuse():
 
 
 def make(name, task, runs=3, seed=0, **overrides):
-    config = fill_defaults(TrainConfig(task=task, learner=name, runs=runs, seed=seed, **overrides))
-    task_obj = build_task(config)
-    gen = torch.Generator().manual_seed(seed)
-    return build_learner(config, task_obj, gen), task_obj, gen
+    job = build(TrainConfig(task=task, learner=name, runs=runs, seed=seed, **overrides))
+    return job.learner, job.task, job.generator
 
 
 @pytest.mark.parametrize("name", sorted(LEARNERS))
 def test_every_learner_cuts_the_viapoint_cost_within_its_budget(name):
     # Tuned defaults (torchpi2/defaults.py), 3 seeded runs, 100 updates × 15 roll-outs.
     learner, task, gen = make(name, "viapoint")
-    costs = learner.learn(task, 100, gen)
+    costs = learner.learn(task, 100, gen).costs
     assert bool((costs[-1] < costs[0] / 100).all()), costs[-1]
 
 
@@ -163,17 +158,32 @@ def test_every_learner_is_deterministic_and_round_trips_its_state(name):
     a, task, gen_a = make(name, "viapoint", seed=5)
     b, _, gen_b = make(name, "viapoint", seed=5)
     for _ in range(3):
-        a.step(task, gen_a)
-        b.step(task, gen_b)
+        a.update(task, gen_a)
+        b.update(task, gen_b)
     assert torch.equal(a.theta, b.theta)
     c, _, gen_c = make(name, "viapoint", seed=77)
     c.load_state_dict(a.state_dict())
     gen_c.set_state(gen_a.get_state())
     for _ in range(2):
-        a.step(task, gen_a)
-        c.step(task, gen_c)
+        a.update(task, gen_a)
+        c.update(task, gen_c)
     assert torch.equal(a.theta, c.theta)
     assert a.updates == c.updates == 5
+
+
+@pytest.mark.parametrize("name", sorted(LEARNERS))
+def test_runs_in_a_batch_are_independent_searches(name):
+    # Changing run 1's costs changes run 1's update and nothing else, bit for bit.
+    a, task, gen = make(name, "viapoint", seed=3)
+    b, _, _ = make(name, "viapoint", seed=3)
+    exploration = a.ask(gen)
+    q = task(exploration.params)  # [3, K, T]
+    changed = q.clone()
+    changed[1] *= torch.linspace(0.5, 2.0, q.shape[1], dtype=q.dtype)[:, None]
+    a.tell(exploration, q)
+    b.tell(exploration, changed)
+    assert torch.equal(a.theta[[0, 2]], b.theta[[0, 2]])
+    assert not torch.equal(a.theta[1], b.theta[1])
 
 
 def test_learning_rate_flag_rejected_for_pi2():

@@ -13,8 +13,8 @@ import pytest
 import torch
 
 from torchpi2.defaults import TUNED, tuned
+from torchpi2.jobs import TrainConfig, build, fill_defaults
 from torchpi2.tasks import Arm
-from torchpi2.training import TrainConfig, build_learner, build_task, fill_defaults
 
 DOF = 10
 RUNS = 3
@@ -26,22 +26,12 @@ LEARNERS = ("pi2", "reinforce", "gpomdp", "enac")
 def learn(name: str, dof: int = DOF) -> tuple[torch.Tensor, TrainConfig]:
     """Noiseless costs ``[UPDATES + 1, RUNS]`` of ``name`` on the ``dof``-DOF arm, built as
     ``train.py --task arm --dof {dof}`` builds it (tuned defaults, seed 0)."""
-    config = fill_defaults(
+    job = build(
         TrainConfig(
-            task="arm",
-            learner=name,
-            runs=RUNS,
-            updates=UPDATES,
-            rollouts=15,
-            seed=0,
-            progress=False,
-            task_options={"dof": dof},
+            task="arm", learner=name, runs=RUNS, updates=UPDATES, rollouts=15, seed=0, dof=dof
         )
     )
-    task = build_task(config)
-    gen = torch.Generator().manual_seed(config.seed)
-    learner = build_learner(config, task, gen)
-    return learner.learn(task, UPDATES, gen), config
+    return job.learn().costs, job.config
 
 
 @pytest.mark.parametrize("name", LEARNERS)
@@ -61,9 +51,9 @@ def test_tuned_rows_per_dof() -> None:
     for name in ("reinforce", "gpomdp", "enac"):
         for dof in (2, 10, 50):
             row = tuned(name, "arm", dof)
-            assert row["noise"] > 0 and row["learning_rate"] > 0
+            assert row["noise_std"] > 0 and row["learning_rate"] > 0
         assert TUNED[(name, "arm")] == TUNED[(name, "arm:2")]
     assert not any(learner == "pi2" and task.startswith("arm") for learner, task in TUNED)
     for dof in (2, 10, 50):
-        config = fill_defaults(TrainConfig(task="arm", learner="pi2", task_options={"dof": dof}))
-        assert config.noise == Arm.default_noise == 10.0 and config.learning_rate is None
+        config = fill_defaults(TrainConfig(task="arm", learner="pi2", dof=dof))
+        assert config.noise_std == Arm.default_noise_std == 10.0 and config.learning_rate is None

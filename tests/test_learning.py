@@ -9,7 +9,7 @@ from torchpi2 import Reach, ViaPoint
 
 def run(task, updates, seed=0, runs=5):
     learner, gen = pi2_for(task, runs, seed)
-    return learner, learner.learn(task, updates, gen)
+    return learner, learner.learn(task, updates, gen).costs
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -39,9 +39,3 @@ def test_same_seed_gives_bit_identical_theta():
     c, _ = run(ViaPoint(), 5, seed=8)
     assert torch.equal(a.theta, b.theta)
     assert not torch.equal(a.theta, c.theta)
-
-
-def test_runs_in_a_batch_are_independent_searches():
-    _, costs = run(ViaPoint(), 3, runs=3)
-    assert costs.shape == (4, 3)
-    assert len(set(costs[-1].tolist())) == 3

@@ -8,7 +8,7 @@ import torch
 
 from torchpi2.dmp import DMP
 from torchpi2.learners import PI2, NonFiniteCostError
-from torchpi2.learners.base import Exploration, cost_to_go, projected_noise
+from torchpi2.learners.base import Exploration, cost_to_go, projection_coefficients
 from torchpi2.learners.pi2 import path_integral_weights, time_average
 
 F64 = torch.float64
@@ -77,6 +77,11 @@ def test_weights_ignore_cost_offset_and_scale():
     assert torch.allclose(path_integral_weights(S), path_integral_weights(1000 * S + 5), atol=1e-14)
 
 
+def projected_noise(noise: torch.Tensor, basis: torch.Tensor) -> torch.Tensor:
+    """M_t ε_t ``[..., T, d, p]`` from the projection coefficients."""
+    return projection_coefficients(noise, basis)[..., None] * basis[:, None, :]
+
+
 def test_cost_to_go_and_projection():
     assert cost_to_go(torch.tensor([1.0, 2.0, 3.0])).tolist() == [6.0, 5.0, 3.0]
     basis = torch.tensor([[3.0, 4.0]], dtype=F64)
@@ -126,7 +131,7 @@ def test_reuse_keeps_best_rollouts_and_reexpresses_their_noise():
     assert second.params.shape[1] == 2  # 2 new + 2 kept
     assert not torch.equal(learner.theta, theta_old)
     learner.tell(second, torch.zeros(2, 2, learner.dmp.n_steps, dtype=F64))
-    assert learner.rollouts_done == 6
+    assert learner.total_rollouts == 6
 
 
 def test_bad_learner_settings():
@@ -145,15 +150,15 @@ def test_state_dict_round_trip_continues_identically():
     gen = torch.Generator().manual_seed(3)
     objective = lambda params: a.dmp.rollout(params).position.sub(0.5).square().sum(-1)  # noqa: E731
     for _ in range(3):
-        a.step(objective, gen)
+        a.update(objective, gen)
     state, gen_state = a.state_dict(), gen.get_state()
     b = make_learner(reuse=1)
     b.load_state_dict(state)
     gen_b = torch.Generator().manual_seed(99)
     gen_b.set_state(gen_state)
     for _ in range(3):
-        a.step(objective, gen)
-        b.step(objective, gen_b)
+        a.update(objective, gen)
+        b.update(objective, gen_b)
     assert torch.equal(a.theta, b.theta)
     with pytest.raises(ValueError, match="theta"):
         make_learner().load_state_dict({**state, "theta": torch.zeros(5, 1, 10)})
@@ -166,13 +171,13 @@ def test_linear_annealing_of_the_noise():
     stds = []
     for _ in range(12):
         stds.append(float(learner.current_std()[0]))
-        learner.step(objective, gen)
+        learner.update(objective, gen)
     assert stds[:3] == pytest.approx([10.0, 9.0, 8.0])
     assert stds[8:] == pytest.approx([2.0, 2.0, 2.0, 2.0])  # floor at anneal_min × 10
 
 
 def test_task_default_reuse_is_dropped_for_on_policy_learners():
-    from torchpi2.training import TrainConfig, fill_defaults
+    from torchpi2.jobs import TrainConfig, fill_defaults
 
     assert fill_defaults(TrainConfig(task="dog", learner="pi2")).reuse == 5
     assert fill_defaults(TrainConfig(task="dog", learner="reinforce", learning_rate=1.0)).reuse == 0

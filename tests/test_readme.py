@@ -42,3 +42,15 @@ def test_readme_python_example_runs_and_learns():
     assert costs.shape == (51, 10)
     assert float(costs[-1].mean()) < float(costs[0].mean()) / 100
     assert "charts/noise_std" in namespace["metrics"]
+
+
+def test_readme_flag_table_lists_every_flag_of_the_parser():
+    from torchpi2.cli import parser
+
+    table = re.search(
+        r"\| flag \| meaning \(default\) \|\n(.*?)\n\n", (ROOT / "README.md").read_text(), re.S
+    )
+    assert table, "README has no flag table"
+    listed = set(re.findall(r"`(--[a-z-]+)", table.group(1)))
+    flags = {a.option_strings[-1] for a in parser()._actions if a.option_strings[-1] != "--help"}
+    assert listed == flags

@@ -1,4 +1,4 @@
-"""train.py and torchpi2.training: outputs, checkpoints, resume, and errors on bad input."""
+"""train.py, torchpi2.jobs and torchpi2.training: outputs, checkpoints, resume, bad input."""
 
 import json
 from pathlib import Path
@@ -7,8 +7,9 @@ import pytest
 import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
+from torchpi2.jobs import TrainConfig, TrainingError
 from torchpi2.logging import MemoryLogger
-from torchpi2.training import TrainConfig, TrainingError, train
+from torchpi2.training import train
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -32,7 +33,7 @@ def test_cli_smoke_run_writes_tensorboard_and_summary(tmp_path, train_cli):
     (run_dir,) = tmp_path.iterdir()
     assert run_dir.name.startswith("reach__pi2__0__")
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert len(summary["costs"]) == 7 and summary["rollouts"] == [15 * i for i in range(7)]
+    assert len(summary["costs"]) == 7 and summary["total_rollouts"] == [15 * i for i in range(7)]
     assert summary["final_cost"] < summary["initial_cost"]
     assert summary["wall_time_s"] > 0
     events = EventAccumulator(str(run_dir), size_guidance={"images": 0})
@@ -56,7 +57,7 @@ def test_cli_smoke_run_writes_tensorboard_and_summary(tmp_path, train_cli):
 def test_default_run_is_pi2_on_viapoint(tmp_path):
     result = train(TrainConfig(logdir=str(tmp_path), progress=False, updates=3))
     assert (result["task"], result["learner"]) == ("viapoint", "pi2")
-    assert result["config"]["noise"] == 10.0 and result["config"]["rollouts"] == 15  # tuned
+    assert result["config"]["noise_std"] == 10.0 and result["config"]["rollouts"] == 15  # tuned
 
 
 def test_resume_equals_uninterrupted(tmp_path):
@@ -69,7 +70,7 @@ def test_resume_equals_uninterrupted(tmp_path):
     a = torch.load(tmp_path / "full.pt", weights_only=False)["learner"]["theta"]
     b = torch.load(tmp_path / "part.pt", weights_only=False)["learner"]["theta"]
     assert torch.equal(a, b)
-    assert resumed["costs"] == full["costs"] and resumed["rollouts"] == full["rollouts"]
+    assert resumed["costs"] == full["costs"] and resumed["total_rollouts"] == full["total_rollouts"]
 
 
 class InterruptAt(MemoryLogger):
@@ -100,9 +101,9 @@ def test_interrupted_run_resumes_to_the_same_theta(tmp_path):
     [
         (["--task", "bogus"], "invalid choice: 'bogus' (choose from "),
         (["--learner", "sgd"], "invalid choice: 'sgd'"),
-        (["--noise", "0"], "--noise: must be a positive number, got 0"),
-        (["--noise", "-3"], "--noise: must be a positive number"),
-        (["--rollouts", "1"], "--rollouts must be at least 2, got 1"),
+        (["--noise-std", "0"], "--noise-std: must be a positive number, got 0"),
+        (["--noise-std", "-3"], "--noise-std: must be a positive number"),
+        (["--rollouts", "1"], "--rollouts: must be at least 2, got 1"),
         (["--updates", "0"], "--updates: must be a positive integer, got 0"),
         (["--device", "cuda:7"], "CUDA is not available"),
         (["--resume", "missing.pt"], "checkpoint 'missing.pt' not found"),

@@ -1,7 +1,22 @@
-"""torchpi2: Policy Improvement with Path Integrals on batched DMP roll-outs."""
+"""torchpi2: Policy Improvement with Path Integrals on batched DMP roll-outs.
 
-from torchpi2.dmp import DMP, Rollout
-from torchpi2.learners import LEARNERS, PI2, Exploration, Learner, NonFiniteCostError
+The pieces: :mod:`torchpi2.dmp` (DMPs), :mod:`torchpi2.learners` (PI² and the comparison
+learners), :mod:`torchpi2.tasks` (the paper's tasks), :mod:`torchpi2.robots` (URDFs, kinematics,
+MuJoCo), :mod:`torchpi2.jobs` (config → job → learning loop), :mod:`torchpi2.training` (a
+command-line run with logs and checkpoints).
+"""
+
+from torchpi2.dmp import DMP, Trajectory
+from torchpi2.jobs import Job, TrainConfig, build
+from torchpi2.learners import (
+    LEARNERS,
+    PI2,
+    Callback,
+    Exploration,
+    History,
+    Learner,
+    NonFiniteCostError,
+)
 from torchpi2.tasks import TASKS, Reach, Task, ViaPoint
 
 __version__ = "0.1.0"
@@ -11,12 +26,17 @@ __all__ = [
     "LEARNERS",
     "PI2",
     "TASKS",
+    "Callback",
     "Exploration",
+    "History",
+    "Job",
     "Learner",
     "NonFiniteCostError",
     "Reach",
-    "Rollout",
     "Task",
+    "TrainConfig",
+    "Trajectory",
     "ViaPoint",
     "__version__",
+    "build",
 ]

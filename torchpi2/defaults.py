@@ -13,32 +13,32 @@ from __future__ import annotations
 from typing import Any
 
 TUNED: dict[tuple[str, str], dict[str, Any]] = {
-    ("pi2", "reach"): {"noise": 20.0},
-    ("pi2", "viapoint"): {"noise": 10.0},
-    ("reinforce", "reach"): {"noise": 2.0, "learning_rate": 0.1},
-    ("reinforce", "viapoint"): {"noise": 1.0, "learning_rate": 0.01},
-    ("gpomdp", "reach"): {"noise": 10.0, "learning_rate": 0.1},
-    ("gpomdp", "viapoint"): {"noise": 1.0, "learning_rate": 0.01},
-    ("enac", "reach"): {"noise": 2.0, "learning_rate": 0.1},
-    ("enac", "viapoint"): {"noise": 1.0, "learning_rate": 0.01},
+    ("pi2", "reach"): {"noise_std": 20.0},
+    ("pi2", "viapoint"): {"noise_std": 10.0},
+    ("reinforce", "reach"): {"noise_std": 2.0, "learning_rate": 0.1},
+    ("reinforce", "viapoint"): {"noise_std": 1.0, "learning_rate": 0.01},
+    ("gpomdp", "reach"): {"noise_std": 10.0, "learning_rate": 0.1},
+    ("gpomdp", "viapoint"): {"noise_std": 1.0, "learning_rate": 0.01},
+    ("enac", "reach"): {"noise_std": 2.0, "learning_rate": 0.1},
+    ("enac", "viapoint"): {"noise_std": 1.0, "learning_rate": 0.01},
     # Section 5.3, the d-DOF arm: gradient learners re-tuned per d ("all gradient algorithms
     # required readjusting of learning rates for every example"); `arm` alone is 2 DOFs. PI²
-    # has no row: it explores with Arm.default_noise (10) whatever d.
-    ("reinforce", "arm"): {"noise": 2.0, "learning_rate": 0.03},
-    ("reinforce", "arm:2"): {"noise": 2.0, "learning_rate": 0.03},
-    ("reinforce", "arm:10"): {"noise": 2.0, "learning_rate": 0.1},
-    ("reinforce", "arm:50"): {"noise": 2.0, "learning_rate": 0.3},
-    ("gpomdp", "arm"): {"noise": 2.0, "learning_rate": 0.03},
-    ("gpomdp", "arm:2"): {"noise": 2.0, "learning_rate": 0.03},
-    ("gpomdp", "arm:10"): {"noise": 2.0, "learning_rate": 0.1},
-    ("gpomdp", "arm:50"): {"noise": 2.0, "learning_rate": 0.5},
-    ("enac", "arm"): {"noise": 5.0, "learning_rate": 0.001},
-    ("enac", "arm:2"): {"noise": 5.0, "learning_rate": 0.001},
-    ("enac", "arm:10"): {"noise": 2.0, "learning_rate": 0.01},
-    ("enac", "arm:50"): {"noise": 5.0, "learning_rate": 0.01},
-    ("power", "viapoint"): {"noise": 20.0, "reuse": 5, "task": {"reward_temperature": 100.0}},
+    # has no row: it explores with Arm.default_noise_std (10) whatever d.
+    ("reinforce", "arm"): {"noise_std": 2.0, "learning_rate": 0.03},
+    ("reinforce", "arm:2"): {"noise_std": 2.0, "learning_rate": 0.03},
+    ("reinforce", "arm:10"): {"noise_std": 2.0, "learning_rate": 0.1},
+    ("reinforce", "arm:50"): {"noise_std": 2.0, "learning_rate": 0.3},
+    ("gpomdp", "arm"): {"noise_std": 2.0, "learning_rate": 0.03},
+    ("gpomdp", "arm:2"): {"noise_std": 2.0, "learning_rate": 0.03},
+    ("gpomdp", "arm:10"): {"noise_std": 2.0, "learning_rate": 0.1},
+    ("gpomdp", "arm:50"): {"noise_std": 2.0, "learning_rate": 0.5},
+    ("enac", "arm"): {"noise_std": 5.0, "learning_rate": 0.001},
+    ("enac", "arm:2"): {"noise_std": 5.0, "learning_rate": 0.001},
+    ("enac", "arm:10"): {"noise_std": 2.0, "learning_rate": 0.01},
+    ("enac", "arm:50"): {"noise_std": 5.0, "learning_rate": 0.01},
+    ("power", "viapoint"): {"noise_std": 20.0, "reuse": 5, "task": {"reward_temperature": 100.0}},
 }
-"""(learner, task) → {"noise": σ, "learning_rate": α, "reuse": k, "task": {task options}};
+"""(learner, task) → {"noise_std": σ, "learning_rate": α, "reuse": k, "task": {task options}};
 absent keys use the task's defaults. PoWER's row sets the via-point reward's λ (r̃ = exp(-r/λ))."""
 
 

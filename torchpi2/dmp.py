@@ -44,7 +44,7 @@ WIDTH_FACTOR = 0.55
 
 
 @dataclass(frozen=True)
-class Rollout:
+class Trajectory:
     """Trajectories of a batch of DMP roll-outs, each ``[..., T, d]``."""
 
     position: Tensor
@@ -52,7 +52,7 @@ class Rollout:
     acceleration: Tensor
 
 
-def minimum_jerk(y0: Tensor, goal: Tensor, times: Tensor, duration: float) -> Rollout:
+def minimum_jerk(y0: Tensor, goal: Tensor, times: Tensor, duration: float) -> Trajectory:
     """Fifth-order polynomial from rest at ``y0`` to rest at ``goal``.
 
     Args:
@@ -68,7 +68,7 @@ def minimum_jerk(y0: Tensor, goal: Tensor, times: Tensor, duration: float) -> Ro
     pos = y0 + amp * (10 * s**3 - 15 * s**4 + 6 * s**5)
     vel = amp * (30 * s**2 - 60 * s**3 + 30 * s**4) / duration
     acc = amp * (60 * s - 180 * s**2 + 120 * s**3) / duration**2
-    return Rollout(pos, vel, acc)
+    return Trajectory(pos, vel, acc)
 
 
 class DMP:
@@ -188,7 +188,7 @@ class DMP:
             f = (params @ self.basis[:, :, None])[..., 0]
         return f * self.amplitude
 
-    def rollout(self, params: Tensor) -> Rollout:
+    def rollout(self, params: Tensor) -> Trajectory:
         """Integrate a batch of DMPs.
 
         Args:
@@ -196,7 +196,7 @@ class DMP:
                 dimensions), or ``[..., 1, d, p]`` for parameters constant in time.
 
         Returns:
-            :class:`Rollout` with position, velocity and acceleration ``[..., T, d]``.
+            :class:`Trajectory` with position, velocity and acceleration ``[..., T, d]``.
         """
         f = self.forcing(params)
         # One GEMM for both states: [2T, T] @ [T, batch·d].
@@ -206,9 +206,9 @@ class DMP:
         z = self._free[1:, 1] + yz[T:].movedim(0, -2)
         z_prev = torch.cat([torch.zeros_like(z[..., :1, :]), z[..., :-1, :]], dim=-2)
         acc = self.speed * (z - z_prev) / self.dt
-        return Rollout(y, self.speed * z, acc)
+        return Trajectory(y, self.speed * z, acc)
 
-    def rollout_loop(self, params: Tensor) -> Rollout:
+    def rollout_loop(self, params: Tensor) -> Trajectory:
         """Reference roll-out: the plain Euler step loop of the reference code.
 
         Same input and output as :meth:`rollout`; slow, for tests and benchmarks.
@@ -232,9 +232,9 @@ class DMP:
             y = y + yd * self.dt
             out.append((y, a * z, a * zd))
         pos, vel, acc = (torch.stack(v, dim=-2) for v in zip(*out, strict=True))
-        return Rollout(pos, vel, acc)
+        return Trajectory(pos, vel, acc)
 
-    def fit(self, target: Rollout, velocity_weight: float | None = None) -> Tensor:
+    def fit(self, target: Trajectory, velocity_weight: float | None = None) -> Tensor:
         """Shape parameters θ whose roll-out imitates a demonstration.
 
         The roll-out is linear in θ, so this is one least-squares problem per DOF on the
@@ -287,7 +287,7 @@ __all__ = [
     "ALPHA_Z",
     "BETA_Z",
     "DMP",
-    "Rollout",
+    "Trajectory",
     "minimum_jerk",
     "phase_segments",
 ]

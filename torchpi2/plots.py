@@ -12,12 +12,12 @@ import numpy as np
 from matplotlib.figure import Figure
 from torch import Tensor
 
-from torchpi2.dmp import Rollout
+from torchpi2.dmp import Trajectory
 
 
-def trajectories(
+def trajectory_figure(
     times: Tensor,
-    rollouts: Mapping[str, Rollout],
+    trajectories: Mapping[str, Trajectory],
     markers: Sequence[tuple[float, float]] = (),
     dof: int = 0,
 ) -> Figure:
@@ -25,15 +25,15 @@ def trajectories(
 
     Args:
         times: ``[T]`` seconds.
-        rollouts: label → roll-out whose trajectories are ``[T, d]``.
+        trajectories: label → one roll-out's trajectories ``[T, d]``.
         markers: (time, position) points drawn on the position plot, e.g. a via-point.
         dof: which DOF to draw.
     """
     fig, (ax_pos, ax_vel) = plt.subplots(1, 2, figsize=(9, 3.4), constrained_layout=True)
     t = times.detach().cpu().numpy()
-    for label, rollout in rollouts.items():
-        ax_pos.plot(t, rollout.position[:, dof].detach().cpu().numpy(), label=label)
-        ax_vel.plot(t, rollout.velocity[:, dof].detach().cpu().numpy(), label=label)
+    for label, trajectory in trajectories.items():
+        ax_pos.plot(t, trajectory.position[:, dof].detach().cpu().numpy(), label=label)
+        ax_vel.plot(t, trajectory.velocity[:, dof].detach().cpu().numpy(), label=label)
     for when, where in markers:
         ax_pos.plot([when], [where], "ko")
         ax_pos.annotate("G", (when, where), textcoords="offset points", xytext=(5, -12))

@@ -1,6 +1,13 @@
 """Learners: PI² and the paper's comparison algorithms, on one ask/tell base class."""
 
-from torchpi2.learners.base import Exploration, Learner, NonFiniteCostError, UpdateError
+from torchpi2.learners.base import (
+    Callback,
+    Exploration,
+    History,
+    Learner,
+    NonFiniteCostError,
+    UpdateError,
+)
 from torchpi2.learners.enac import ENAC
 from torchpi2.learners.gpomdp import GPOMDP
 from torchpi2.learners.gradient import GradientLearner
@@ -18,8 +25,10 @@ __all__ = [
     "GPOMDP",
     "LEARNERS",
     "PI2",
+    "Callback",
     "Exploration",
     "GradientLearner",
+    "History",
     "Learner",
     "NonFiniteCostError",
     "PoWER",

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from typing import Any, ClassVar, Protocol
 
 import torch
@@ -83,14 +83,69 @@ def projection_coefficients(noise: Tensor, basis: Tensor) -> Tensor:
     return (noise @ basis[:, :, None])[..., 0] / basis.square().sum(-1)[:, None]
 
 
-def projected_noise(noise: Tensor, basis: Tensor) -> Tensor:
-    """M_t ε_t ``[..., T, d, p]`` (see :func:`projection_coefficients`)."""
-    return projection_coefficients(noise, basis)[..., None] * basis[:, None, :]
-
-
 def cost_to_go(costs: Tensor) -> Tensor:
     """S_i = Σ_{j≥i} c_j along the last dimension: ``[..., T] -> [..., T]``."""
     return costs.flip(-1).cumsum(-1).flip(-1)
+
+
+@dataclass
+class History:
+    """What a learning run produced: one entry per update, the initial θ first.
+
+    Attributes:
+        cost: noiseless total cost J per run after each update, ``[R]`` tensors.
+        total_rollouts: roll-outs run per run after each update (0 first).
+        wall_time_s: seconds spent in updates (ask, roll-outs, tell, noiseless evaluation).
+        failure: why the loop stopped early (a failed update), else ``None``.
+    """
+
+    cost: list[Tensor] = field(default_factory=list)
+    total_rollouts: list[int] = field(default_factory=list)
+    wall_time_s: float = 0.0
+    failure: str | None = None
+
+    def record(self, cost: Tensor, total_rollouts: int) -> None:
+        """Append one entry: the noiseless cost ``[R]`` and the roll-outs so far."""
+        self.cost.append(cost.detach())
+        self.total_rollouts.append(int(total_rollouts))
+
+    @property
+    def costs(self) -> Tensor:
+        """``[U + 1, R]`` noiseless cost per entry and run."""
+        return torch.stack(self.cost)
+
+    def state_dict(self) -> dict[str, Any]:
+        """Tensors, numbers and strings only (for checkpoints)."""
+        return {
+            "cost": self.costs.cpu() if self.cost else None,
+            "total_rollouts": list(self.total_rollouts),
+            "wall_time_s": self.wall_time_s,
+            "failure": self.failure,
+        }
+
+    @classmethod
+    def from_state_dict(cls, state: dict[str, Any], device: torch.device | str = "cpu") -> History:
+        """The history :meth:`state_dict` saved, its costs on ``device``."""
+        cost = state["cost"]
+        return cls(
+            [] if cost is None else list(cost.to(device).unbind(0)),
+            [int(n) for n in state["total_rollouts"]],
+            float(state["wall_time_s"]),
+            state["failure"],
+        )
+
+
+class Callback:
+    """Hooks of :meth:`Learner.learn`; subclasses override what they need."""
+
+    def before_update(self, learner: Learner) -> None:
+        """Called before each update."""
+
+    def after_update(
+        self, learner: Learner, metrics: dict[str, Any], history: History
+    ) -> bool | None:
+        """Called after each successful update (``history`` already holds it); ``False`` stops."""
+        return None
 
 
 class Learner(ABC):
@@ -172,7 +227,8 @@ class Learner(ABC):
         self.anneal_updates, self.anneal_min = anneal_updates, float(anneal_min)
         self.sampler = NoiseSampler(dmp, exploration)
         self.updates = 0
-        self.rollouts_done = 0
+        self.total_rollouts = 0
+        """Roll-outs run per run so far (reused ones are not run again)."""
         self._kept: tuple[Tensor, Tensor] | None = None  # (params [R,k,T,d,p], q [R,k,T])
 
     def required_rollouts(self, dmp: DMP) -> tuple[int, str]:
@@ -199,11 +255,11 @@ class Learner(ABC):
         noise = self.sampler.sample((self.runs, k), self.current_std(), generator)
         return Exploration(self.theta[:, None, None] + noise, noise)
 
-    def tell(self, rollouts: Exploration, costs: Tensor) -> dict[str, float]:
+    def tell(self, exploration: Exploration, costs: Tensor) -> dict[str, float]:
         """Update θ from the costs of the asked roll-outs.
 
         Args:
-            rollouts: what :meth:`ask` returned.
+            exploration: what :meth:`ask` returned.
             costs: ``[R, K, T]`` state costs q of each roll-out and time step.
 
         Returns:
@@ -212,7 +268,7 @@ class Learner(ABC):
         Raises:
             NonFiniteCostError: a cost is NaN or infinite; nothing is changed.
         """
-        expected = rollouts.noise.shape[:3]
+        expected = exploration.noise.shape[:3]
         if costs.shape != expected:
             raise ValueError(f"costs must be [R, K, T] = {list(expected)}, got {list(costs.shape)}")
         bad = ~torch.isfinite(costs)
@@ -223,14 +279,14 @@ class Learner(ABC):
                 f"(t = {float(self.dmp.times[t]):.3f} s); theta left unchanged"
             )
         std = self.current_std()
-        noise, q = rollouts.noise, costs
+        noise, q = exploration.noise, costs
         if self._kept is not None:
             kept_params, kept_q = self._kept
             noise = torch.cat([kept_params - self.theta[:, None, None], noise], dim=1)
             q = torch.cat([kept_q, q], dim=1)
-        step = self.step_costs(noise, q)  # [R, K, T] immediate cost of each roll-out as run
-        totals = step.sum(-1)  # [R, K]
-        delta, metrics = self._delta(noise, q, step)
+        immediate = self.immediate_costs(noise, q)  # [R, K, T] of each roll-out as run
+        totals = immediate.sum(-1)  # [R, K]
+        delta, metrics = self._delta(noise, q, immediate)
         if self.reuse:
             best = totals.argsort(dim=1)[:, : self.reuse]
             pick = best[:, :, None, None, None].expand(-1, -1, *noise.shape[2:])
@@ -238,7 +294,7 @@ class Learner(ABC):
             self._kept = (self.theta[:, None, None] + noise.gather(1, pick), kept_q)
         self.theta = self.theta + delta
         self.updates += 1
-        self.rollouts_done += rollouts.noise.shape[1]
+        self.total_rollouts += exploration.noise.shape[1]
         metrics.update(
             {
                 "charts/rollout_cost_mean": float(totals.mean()),
@@ -252,15 +308,15 @@ class Learner(ABC):
 
     @abstractmethod
     def _delta(
-        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+        self, noise: Tensor, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
         """One parameter update.
 
         Args:
             noise: ``[R, K, T, d, p]`` ε of every roll-out relative to the current θ.
             costs: ``[R, K, T]`` their state costs q.
-            step_costs: ``[R, K, T]`` their immediate costs r = q + control cost of θ + ε
-                (:meth:`step_costs`, computed once per update).
+            immediate: ``[R, K, T]`` their immediate costs r = q + control cost of θ + ε
+                (:meth:`immediate_costs`, computed once per update).
 
         Returns:
             ``[R, d, p]`` update δθ and learner-specific metrics.
@@ -268,40 +324,12 @@ class Learner(ABC):
 
     # ----------------------------------------------------------- shared pieces
 
-    def step_costs(self, noise: Tensor, costs: Tensor) -> Tensor:
+    def immediate_costs(self, noise: Tensor, costs: Tensor) -> Tensor:
         """``[R, K, T]`` immediate cost r_t = q_t + ½ Σ_d r_d |θ_d + ε_t,d|² of each roll-out."""
         if not bool(self.control_weight.any()):
             return costs
         sq = torch.linalg.vector_norm(self.theta[:, None, None] + noise, dim=-1).square()
         return costs + 0.5 * (sq * self.control_weight).sum(-1)
-
-    def projected_step_costs(self, coefficients: Tensor, costs: Tensor) -> Tensor:
-        """``[R, K, T]`` r_t = q_t + ½ Σ_d r_d |θ_d + M_t ε_t,d|², PI²'s cost-to-go terms (Table 2).
-
-        Args:
-            coefficients: ``[R, K, T, d]`` c_t in M_t ε_t = c_t g_t (see projection_coefficients).
-            costs: ``[R, K, T]`` state costs q.
-
-        |θ + c g|² = |θ|² + 2 c θᵀg + c² |g|² needs only ``[R, K, T, d]`` tensors.
-        """
-        if not bool(self.control_weight.any()):
-            return costs
-        basis = self.dmp.basis
-        theta_sq = self.theta.square().sum(-1)[:, None, None]  # [R, 1, 1, d]
-        theta_g = torch.einsum("rdp,tp->rtd", self.theta, basis)[:, None]  # [R, 1, T, d]
-        c = coefficients
-        sq = theta_sq + 2 * c * theta_g + c.square() * basis.square().sum(-1)[:, None]
-        return costs + 0.5 * (sq * self.control_weight).sum(-1)
-
-    def scores(self, noise: Tensor) -> Tensor:
-        """Log-likelihood gradients ∇_θ ln p of the exploration, ``[R, K, T, d, p]``.
-
-        Each held draw ε ~ N(0, σ²) contributes ε / σ² once, at the step where it is drawn, so
-        the sum over time is the score of the whole roll-out. Valid for freshly drawn noise only
-        (not for re-expressed, reused roll-outs).
-        """
-        std = self.current_std()[:, None]  # [d, 1]
-        return noise * self.sampler.draw_steps[:, None, None] / std.square()
 
     def evaluate(self, objective: Objective) -> Tensor:
         """``[R]`` total cost J of the noiseless roll-out of the current θ."""
@@ -311,7 +339,7 @@ class Learner(ABC):
 
     # --------------------------------------------------------------- the loop
 
-    def step(
+    def update(
         self,
         objective: Objective,
         generator: torch.Generator,
@@ -320,6 +348,9 @@ class Learner(ABC):
         """One update: ask → roll-out and cost → tell → noiseless evaluation → log.
 
         Returns the metrics; ``"cost"`` is the noiseless cost per run ``[R]`` after the update.
+
+        Raises:
+            UpdateError: the update could not be computed (e.g. a NaN cost); θ is unchanged.
         """
         exploration = self.ask(generator)
         start = time.perf_counter()
@@ -342,18 +373,56 @@ class Learner(ABC):
         updates: int,
         generator: torch.Generator,
         logger: MetricsSink | None = None,
-        callback: Callable[[Learner, dict[str, Any]], None] | None = None,
-    ) -> Tensor:
-        """Run ``updates`` updates; returns noiseless costs ``[updates + 1, R]``, initial first."""
+        callbacks: Sequence[Callback] = (),
+        history: History | None = None,
+    ) -> History:
+        """Run ``updates`` more updates: the one learning loop of torchpi2.
+
+        Args:
+            objective: the task (``params -> q``, see the module docstring).
+            updates: how many updates to run (at least 1).
+            generator: the source of all exploration noise.
+            logger: receives every update's metrics (``log_scalars``).
+            callbacks: called before and after every update (progress, figures, checkpoints);
+                one returning ``False`` from :meth:`Callback.after_update` stops the loop.
+            history: a history to continue (e.g. from a checkpoint); a new one by default, which
+                starts with the noiseless cost of the current θ.
+
+        Returns:
+            The history: noiseless cost per run after every update, roll-outs so far, the time
+            spent in updates, and the failure if one ended the loop.
+
+        A failed update (:class:`UpdateError`, e.g. a NaN cost) leaves θ unchanged, ends the loop
+        and is recorded in :attr:`History.failure`; ``learn`` then returns normally, so that
+        nothing learned before it is lost. Any other exception (e.g. ``KeyboardInterrupt``)
+        propagates after the history is brought up to date with θ.
+        """
         if updates < 1:
             raise ValueError(f"updates must be at least 1, got {updates}")
-        history = [self.evaluate(objective)]
-        for _ in range(updates):
-            metrics = self.step(objective, generator, logger)
-            history.append(metrics["cost"])
-            if callback is not None:
-                callback(self, metrics)
-        return torch.stack(history)
+        history = History() if history is None else history
+        if not history.cost:
+            history.record(self.evaluate(objective), self.total_rollouts)
+        first, entries = self.updates, len(history.cost)
+        try:
+            for _ in range(updates):
+                for callback in callbacks:
+                    callback.before_update(self)
+                start = time.perf_counter()
+                try:
+                    metrics = self.update(objective, generator, logger)
+                except UpdateError as err:
+                    history.failure = f"update {self.updates + 1} failed: {err}"
+                    break
+                history.wall_time_s += time.perf_counter() - start
+                history.record(metrics["cost"], self.total_rollouts)
+                answers = [c.after_update(self, metrics, history) for c in callbacks]
+                if any(answer is False for answer in answers):
+                    break
+        finally:
+            # An interrupt inside an update can leave θ updated but its evaluation unrecorded.
+            if len(history.cost) < entries + self.updates - first:
+                history.record(self.evaluate(objective), self.total_rollouts)
+        return history
 
     # ------------------------------------------------------------ checkpoints
 
@@ -375,7 +444,7 @@ class Learner(ABC):
             "name": self.name,
             "theta": self.theta.clone(),
             "updates": self.updates,
-            "rollouts_done": self.rollouts_done,
+            "total_rollouts": self.total_rollouts,
             "kept": None if self._kept is None else tuple(t.clone() for t in self._kept),
         }
         state.update(self._extra_state())
@@ -392,7 +461,7 @@ class Learner(ABC):
             )
         kept = state.get("kept")
         self.theta = theta.clone()
-        self.updates, self.rollouts_done = int(state["updates"]), int(state["rollouts_done"])
+        self.updates, self.total_rollouts = int(state["updates"]), int(state["total_rollouts"])
         self._kept = None if kept is None else tuple(t.to(self.theta.device) for t in kept)
         self._load_extra_state(state)
 

@@ -37,9 +37,9 @@ class ENAC(GradientLearner):
         n = dmp.dof * dmp.n_basis + 1
         return n, f" (full Fisher matrix: d·p + 1 = {n} unknowns)"
 
-    def gradient(self, noise: Tensor, step_costs: Tensor) -> Tensor:
+    def gradient(self, noise: Tensor, immediate: Tensor) -> Tensor:
         score = self.scores(noise).sum(2)  # [R, K, d, p]
-        J = step_costs.sum(-1)  # [R, K]
+        J = immediate.sum(-1)  # [R, K]
         R, K, d, p = score.shape
         if self.fisher == "block":
             phi = score.permute(0, 2, 1, 3)  # [R, d, K, p]

@@ -41,8 +41,8 @@ class NoiseSampler:
         self.n_draws = int(self.segment[-1]) + 1
         first = torch.ones(dmp.n_steps, dtype=torch.bool, device=dmp.device)
         first[1:] = self.segment[1:] != self.segment[:-1]
-        self.draw_steps = first
-        """``[T]`` True at the step where each held draw starts (for likelihoods of held noise)."""
+        self.draw_starts = first
+        """``[T]`` True at the time step where each held draw starts (for likelihoods)."""
         self.dtype, self.device = dmp.dtype, dmp.device
 
     def sample(self, batch: tuple[int, ...], std: Tensor, generator: torch.Generator) -> Tensor:

@@ -20,8 +20,8 @@ class GPOMDP(GradientLearner):
 
     name: ClassVar[str] = "gpomdp"
 
-    def gradient(self, noise: Tensor, step_costs: Tensor) -> Tensor:
+    def gradient(self, noise: Tensor, immediate: Tensor) -> Tensor:
         C = self.scores(noise).cumsum(2)  # [R, K, T, d, p]
-        r = step_costs[..., None, None]  # [R, K, T, 1, 1]
+        r = immediate[..., None, None]  # [R, K, T, 1, 1]
         b = optimal_baseline(C.square(), r)  # [R, 1, T, d, p]
         return ((r - b) * C).sum(2).mean(1)

@@ -49,20 +49,30 @@ class GradientLearner(Learner):
         super().__init__(dmp, theta, **kwargs)
         self.learning_rate = float(learning_rate)
 
+    def scores(self, noise: Tensor) -> Tensor:
+        """Log-likelihood gradients ∇_θ ln p of the exploration, ``[R, K, T, d, p]``.
+
+        Each held draw ε ~ N(0, σ²) contributes ε / σ² once, at the time step where it is drawn,
+        so the sum over time is the score of the whole roll-out. Valid for freshly drawn noise
+        only (not for re-expressed, reused roll-outs, which these learners refuse).
+        """
+        std = self.current_std()[:, None]  # [d, 1]
+        return noise * self.sampler.draw_starts[:, None, None] / std.square()
+
     @abstractmethod
-    def gradient(self, noise: Tensor, step_costs: Tensor) -> Tensor:
+    def gradient(self, noise: Tensor, immediate: Tensor) -> Tensor:
         """``[R, d, p]`` estimate of the gradient of the expected cost from one batch.
 
         Args:
             noise: ``[R, K, T, d, p]`` exploration of the roll-outs.
-            step_costs: ``[R, K, T]`` their immediate costs r_t, control cost of θ + ε included
-                (:meth:`~torchpi2.learners.base.Learner.step_costs`); J = Σ_t r_t.
+            immediate: ``[R, K, T]`` their immediate costs r_t, control cost of θ + ε included
+                (:meth:`~torchpi2.learners.base.Learner.immediate_costs`); J = Σ_t r_t.
         """
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+        self, noise: Tensor, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
-        grad = self.gradient(noise, step_costs)
+        grad = self.gradient(noise, immediate)
         if not bool(torch.isfinite(grad).all()):
             raise UpdateError(f"{self.name} gradient estimate is not finite; theta left unchanged")
         norm = grad.flatten(1).norm(dim=1).mean()

@@ -60,14 +60,32 @@ class PI2(Learner):
     name: ClassVar[str] = "pi2"
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+        self, noise: Tensor, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
         basis = self.dmp.basis
         c = projection_coefficients(noise, basis)  # [R, K, T, d]: M_t ε_t = c_t g_t
-        S = cost_to_go(self.projected_step_costs(c, costs))  # [R, K, T]
+        S = cost_to_go(self.projected_costs(c, costs))  # [R, K, T]
         P = path_integral_weights(S, H)
         # δθ_t = Σ_k P_k M_t ε_t,k = g_t Σ_k P_k c_t,k.
         weighted = (P[..., None] * c).sum(1)  # [R, T, d]
         per_step = weighted[..., None] * basis[:, None, :]  # [R, T, d, p]
         entropy = -(P * P.clamp_min(1e-300).log()).sum(1).mean()
         return time_average(per_step, self.dmp.kernels), {"learner/weight_entropy": float(entropy)}
+
+    def projected_costs(self, coefficients: Tensor, costs: Tensor) -> Tensor:
+        """``[R, K, T]`` r_t = q_t + ½ Σ_d r_d |θ_d + M_t ε_t,d|², the cost-to-go terms of Table 2.
+
+        Args:
+            coefficients: ``[R, K, T, d]`` c_t in M_t ε_t = c_t g_t (see projection_coefficients).
+            costs: ``[R, K, T]`` state costs q.
+
+        |θ + c g|² = |θ|² + 2 c θᵀg + c² |g|² needs only ``[R, K, T, d]`` tensors.
+        """
+        if not bool(self.control_weight.any()):
+            return costs
+        basis = self.dmp.basis
+        theta_sq = self.theta.square().sum(-1)[:, None, None]  # [R, 1, 1, d]
+        theta_g = torch.einsum("rdp,tp->rtd", self.theta, basis)[:, None]  # [R, 1, T, d]
+        c = coefficients
+        sq = theta_sq + 2 * c * theta_g + c.square() * basis.square().sum(-1)[:, None]
+        return costs + 0.5 * (sq * self.control_weight).sum(-1)

@@ -48,7 +48,7 @@ class PoWER(Learner):
         self.log_reward = log_reward
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+        self, noise: Tensor, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
         basis = self.dmp.basis  # [T, p]
         log_r = self.log_reward(costs)  # [R, K, T]

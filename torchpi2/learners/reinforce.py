@@ -18,8 +18,8 @@ class Reinforce(GradientLearner):
 
     name: ClassVar[str] = "reinforce"
 
-    def gradient(self, noise: Tensor, step_costs: Tensor) -> Tensor:
+    def gradient(self, noise: Tensor, immediate: Tensor) -> Tensor:
         score = self.scores(noise).sum(2)  # [R, K, d, p]
-        J = step_costs.sum(-1)[..., None, None]  # [R, K, 1, 1]
+        J = immediate.sum(-1)[..., None, None]  # [R, K, 1, 1]
         b = optimal_baseline(score.square(), J)
         return ((J - b) * score).mean(1)

@@ -166,5 +166,3 @@ def _dls_step(jac: Tensor, e: Tensor, reg: Tensor, wide: bool) -> Tensor:
     if wide:
         return (jt @ torch.linalg.solve(jac @ jt + reg, e.unsqueeze(-1))).squeeze(-1)
     return torch.linalg.solve(jt @ jac + reg, (jt @ e.unsqueeze(-1))).squeeze(-1)
-
-

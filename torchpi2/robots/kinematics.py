@@ -285,7 +285,6 @@ class KinematicChain:
         return p.reshape(*batch, F, 3), jac.reshape(*batch, F, 3, dof)
 
 
-
 def planar_positions(q: Tensor, total_length: float = 1.0) -> Tensor:
     """Closed-form end-effector position of the planar arms of
     :func:`torchpi2.robots.planar_arm.planar_arm_urdf`.

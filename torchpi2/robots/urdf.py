@@ -209,5 +209,3 @@ def load_urdf(path: str | os.PathLike[str], *, build_scene_graph: bool = False) 
     if build_scene_graph:
         urdf = yourdfpy.URDF(robot=urdf.robot, build_scene_graph=True, load_meshes=False)
     return urdf
-
-

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, ClassVar
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import DMP, Rollout
+from torchpi2.dmp import DMP, Trajectory
 from torchpi2.robots.kinematics import KinematicChain
 from torchpi2.robots.urdf import URDFError, urdf_file
 from torchpi2.tasks.base import Task, theta_weight
@@ -95,8 +95,8 @@ class Arm(Task):
     """
 
     name: ClassVar[str] = "arm"
-    default_noise: ClassVar[float] = 10.0
-    """One value for every d (chosen by the sweep of ``scripts/benchmark_arm.py --sweep``: the
+    default_noise_std: ClassVar[float] = 10.0
+    """One value for every d (chosen by ``experiments/arm_noise_sweep.py``: the
     lowest cost after 1000 updates for 2, 10 and 50 DOFs; 20 converges about twice as fast to a
     15-20 % higher cost)."""
     default_updates: ClassVar[int] = 1000
@@ -158,7 +158,7 @@ class Arm(Task):
         if self.via.shape != (2,):
             raise ValueError(f"via must be a point (x, y), got {via!r}")
         self.via_time, self.via_weight = float(via_time), float(via_weight)
-        self.via_index = self.step_index(via_time)
+        self.via_index = self.time_index(via_time)
         self.acceleration_weight = float(acceleration_weight)
         self.theta_penalty = float(theta_penalty)
         rank = torch.arange(d, 0, -1, **kw)  # d + 1 - i for i = 1..d
@@ -190,10 +190,10 @@ class Arm(Task):
 
     # ------------------------------------------------------------------------ cost
 
-    def cost(self, rollout: Rollout) -> Tensor:
-        acc = rollout.acceleration.square()  # [..., T, d]
+    def cost(self, trajectory: Trajectory) -> Tensor:
+        acc = trajectory.acceleration.square()  # [..., T, d]
         q = self.acceleration_weight * (acc * self.dof_weight).sum(-1)  # [..., T]
-        x = self.end_effector(rollout.position[..., self.via_index, :])  # [..., 2]
+        x = self.end_effector(trajectory.position[..., self.via_index, :])  # [..., 2]
         miss = (x - self.via).square().sum(-1)
         return q + self.via_weight * miss[..., None] * self._via_step
 
@@ -208,7 +208,7 @@ class Arm(Task):
             "via_time": self.via_time,
         }
 
-    def figure(self, rollouts: Mapping[str, Rollout]) -> Figure:
+    def figure(self, trajectories: Mapping[str, Trajectory]) -> Figure:
         """End-effector paths of the roll-outs (``[T, d]`` each) with G, and a stroboscopic
         sketch of the arm along the last one (as Figure 3b,d,f)."""
         from torchpi2.plots import arm_paths
@@ -217,7 +217,7 @@ class Arm(Task):
         with torch.no_grad():
             arms = {
                 label: self.link_positions(torch.cat([start, r.position.detach()]))
-                for label, r in rollouts.items()
+                for label, r in trajectories.items()
             }
         return arm_paths(
             {label: a[:, -1] for label, a in arms.items()},

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, ClassVar
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import ALPHA_Z, BETA_Z, DMP, Rollout
+from torchpi2.dmp import ALPHA_Z, BETA_Z, DMP, Trajectory
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -42,7 +42,7 @@ class Task(ABC):
     """
 
     name: ClassVar[str]
-    default_noise: ClassVar[float]
+    default_noise_std: ClassVar[float]
     """Exploration std (θ units) used when none is given."""
     default_updates: ClassVar[int] = 100
     default_rollouts: ClassVar[int] = 15
@@ -60,12 +60,12 @@ class Task(ABC):
         """``[d, p]`` θ imitating a minimum-jerk movement from start to goal."""
         return self.dmp.fit_minimum_jerk()
 
-    def rollout(self, params: Tensor) -> Rollout:
+    def rollout(self, params: Tensor) -> Trajectory:
         """Roll out ``[..., T or 1, d, p]`` parameters; trajectories ``[..., T, d]``."""
         return self.dmp.rollout(params)
 
     @abstractmethod
-    def cost(self, rollout: Rollout) -> Tensor:
+    def cost(self, trajectory: Trajectory) -> Tensor:
         """``[..., T]`` state cost per time step, terminal cost included on the last step."""
 
     def __call__(self, params: Tensor) -> Tensor:
@@ -85,13 +85,13 @@ class Task(ABC):
         """(time, position) points to draw on trajectory plots, e.g. via-points."""
         return []
 
-    def figure(self, rollouts: Mapping[str, Rollout]) -> Figure:
+    def figure(self, trajectories: Mapping[str, Trajectory]) -> Figure:
         """A figure of single roll-outs (label → trajectories ``[T, d]``), e.g. initial vs now."""
-        from torchpi2.plots import trajectories
+        from torchpi2.plots import trajectory_figure
 
-        return trajectories(self.dmp.times, rollouts, self.markers())
+        return trajectory_figure(self.dmp.times, trajectories, self.markers())
 
-    def step_index(self, t: float) -> int:
+    def time_index(self, t: float) -> int:
         """Index of the recorded state at time ``t`` seconds (states are at ``(i + 1) dt``)."""
         i = round(t / self.dmp.dt) - 1
         if not 0 <= i < self.dmp.n_steps:

@@ -50,7 +50,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import Rollout
+from torchpi2.dmp import Trajectory
 from torchpi2.robots import physics
 from torchpi2.robots import quadruped as qd
 from torchpi2.robots.kinematics import KinematicChain, quat_rotate
@@ -66,6 +66,7 @@ GOAL = 0.6
 ROLL_THRESHOLD, YAW_THRESHOLD, ANGLE_WEIGHT = 0.3, 0.1, 100.0
 TERMINAL_WEIGHT = 50000.0
 A1, A2 = 1e-6, 1e-8
+
 
 def jump_cost(
     torso_rpy: Tensor,
@@ -117,7 +118,7 @@ class Dog(Task):
     """
 
     name: ClassVar[str] = "dog"
-    default_noise: ClassVar[float] = 75.0  # the sweep in experiments/results/dog/sweep.md
+    default_noise_std: ClassVar[float] = 75.0  # the sweep in experiments/results/dog/sweep.md
     default_updates: ClassVar[int] = 19  # 10 + 18 × 5 = 100 roll-outs
     default_rollouts: ClassVar[int] = 10
     default_reuse: ClassVar[int] = 5
@@ -185,13 +186,13 @@ class Dog(Task):
         out = self.sim.rollout(pos, control_dt=self.dmp.dt)
         return {k: v if k == "time" else v.reshape(*lead, *v.shape[1:]) for k, v in out.items()}
 
-    def cost(self, rollout: Rollout) -> Tensor:
-        out = self.simulate(rollout.position)
+    def cost(self, trajectory: Trajectory) -> Tensor:
+        out = self.simulate(trajectory.position)
         kw = {"device": self.dmp.device, "dtype": self.dmp.dtype}
         return jump_cost(
             out["torso_rpy"].to(**kw),
             out["nose_pos"][..., -1, 0].to(**kw),
-            rollout.acceleration,
+            trajectory.acceleration,
             self.goal,
             self.a1,
         )
@@ -258,13 +259,13 @@ class Dog(Task):
 
     # ------------------------------------------------------------- pictures
 
-    def figure(self, rollouts: Mapping[str, Rollout]) -> Figure:
+    def figure(self, trajectories: Mapping[str, Trajectory]) -> Figure:
         """Nose x and torso height against time, and a side view of the final poses."""
-        return dog_views.jump_figure(self, rollouts)
+        return dog_views.jump_figure(self, trajectories)
 
     def frames(
         self,
-        rollout: Rollout,
+        trajectory: Trajectory,
         times: Sequence[float],
         height: int = 240,
         width: int = 320,
@@ -272,4 +273,4 @@ class Dog(Task):
     ) -> np.ndarray:
         """Images ``[N, height, width, 3]`` uint8 of one roll-out at ``times`` [s]
         (:func:`torchpi2.tasks.dog_views.frames`)."""
-        return dog_views.frames(self, rollout, times, height, width, renderer)
+        return dog_views.frames(self, trajectory, times, height, width, renderer)

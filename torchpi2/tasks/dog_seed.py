@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import DMP, Rollout
+from torchpi2.dmp import DMP, Trajectory
 from torchpi2.robots import quadruped as qd
 from torchpi2.robots.ik import inverse_kinematics
 from torchpi2.robots.kinematics import KinematicChain
@@ -86,7 +86,7 @@ class Seed:
     joint_positions: Tensor
     ik_error: Tensor
     theta: Tensor
-    fit: Rollout
+    fit: Trajectory
 
 
 def seed_dmp(joint_goal: Tensor, duration: float, dt: float, n_basis: int, **kw) -> DMP:
@@ -125,5 +125,5 @@ def _seed_behaviour(duration: float, dt: float, n_basis: int) -> Seed:
     vel = torch.gradient(q, spacing=dt, dim=0)[0]
     acc = torch.gradient(vel, spacing=dt, dim=0)[0]
     dmp = seed_dmp(q[-1], duration, dt, n_basis)
-    theta = dmp.fit(Rollout(q[1:], vel[1:], acc[1:]))
+    theta = dmp.fit(Trajectory(q[1:], vel[1:], acc[1:]))
     return Seed(all_times[1:], targets[1:], q[1:], err[1:], theta, dmp.rollout(theta[None]))

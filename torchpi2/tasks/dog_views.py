@@ -16,7 +16,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import Rollout
+from torchpi2.dmp import Trajectory
 from torchpi2.robots import quadruped as qd
 from torchpi2.robots.kinematics import quat_rotate
 
@@ -31,11 +31,11 @@ CAMERA = {"lookat": (0.03, 0.0, 0.05), "distance": 0.7, "azimuth": 90.0, "elevat
 RENDERERS = ("auto", "mujoco", "drawn")
 
 
-def jump_figure(task: Dog, rollouts: Mapping[str, Rollout]) -> Figure:
+def jump_figure(task: Dog, trajectories: Mapping[str, Trajectory]) -> Figure:
     """Nose x and torso height against time, and a side view of the final poses (label → one
     roll-out ``[T, 12]`` each)."""
-    labels = list(rollouts)
-    out = task.simulate(torch.stack([rollouts[k].position.detach().cpu() for k in labels]))
+    labels = list(trajectories)
+    out = task.simulate(torch.stack([trajectories[k].position.detach().cpu() for k in labels]))
     t = out["time"].numpy()
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.4), constrained_layout=True)
     for i, label in enumerate(labels):
@@ -85,7 +85,7 @@ def draw_side_view(
 
 def frames(
     task: Dog,
-    rollout: Rollout,
+    trajectory: Trajectory,
     times: Sequence[float],
     height: int = 240,
     width: int = 320,
@@ -99,7 +99,7 @@ def frames(
     """
     if renderer not in RENDERERS:
         raise ValueError(f"renderer must be auto, mujoco or drawn, got {renderer!r}")
-    out = task.simulate(rollout.position.detach().cpu()[None])
+    out = task.simulate(trajectory.position.detach().cpu()[None])
     index = [task.sim_index(t) for t in times]
     if renderer != "drawn":
         try:

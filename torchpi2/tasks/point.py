@@ -13,7 +13,7 @@ from typing import ClassVar
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import DMP, Rollout
+from torchpi2.dmp import DMP, Trajectory
 from torchpi2.tasks.base import Task, theta_weight
 
 
@@ -25,7 +25,7 @@ class Reach(Task):
     """
 
     name: ClassVar[str] = "reach"
-    default_noise: ClassVar[float] = 20.0
+    default_noise_std: ClassVar[float] = 20.0
     default_updates: ClassVar[int] = 200
 
     def __init__(
@@ -45,9 +45,9 @@ class Reach(Task):
         self.terminal_weight = terminal_weight
         self.control_weight = theta_weight(theta_penalty, 1, dtype, self.dmp.device)
 
-    def cost(self, rollout: Rollout) -> Tensor:
-        q = self.acceleration_weight * rollout.acceleration.square().sum(-1)
-        y, yd = rollout.position[..., -1, :], rollout.velocity[..., -1, :]
+    def cost(self, trajectory: Trajectory) -> Tensor:
+        q = self.acceleration_weight * trajectory.acceleration.square().sum(-1)
+        y, yd = trajectory.position[..., -1, :], trajectory.velocity[..., -1, :]
         phi = self.terminal_weight * (yd.square() + 10.0 * (self.dmp.goal - y).square()).sum(-1)
         return torch.cat([q[..., :-1], (q[..., -1] + phi)[..., None]], dim=-1)
 
@@ -61,7 +61,7 @@ class ViaPoint(Task):
     """
 
     name: ClassVar[str] = "viapoint"
-    default_noise: ClassVar[float] = 20.0
+    default_noise_std: ClassVar[float] = 20.0
     default_updates: ClassVar[int] = 100
 
     def __init__(
@@ -84,12 +84,12 @@ class ViaPoint(Task):
         self.via, self.via_weight = via, via_weight
         self.reward_temperature = reward_temperature
         self.via_time = via_time
-        self.via_index = self.step_index(via_time)
+        self.via_index = self.time_index(via_time)
         self.control_weight = theta_weight(control_weight, 1, dtype, self.dmp.device)
 
-    def cost(self, rollout: Rollout) -> Tensor:
-        q = torch.zeros_like(rollout.position[..., 0])
-        miss = rollout.position[..., self.via_index, 0] - self.via
+    def cost(self, trajectory: Trajectory) -> Tensor:
+        q = torch.zeros_like(trajectory.position[..., 0])
+        miss = trajectory.position[..., self.via_index, 0] - self.via
         q[..., self.via_index] = self.via_weight * miss.square()
         return q
 

@@ -1,0 +1,111 @@
+"""The command line of ``train.py`` (and ``python -m torchpi2``), derived from
+:class:`~torchpi2.jobs.TrainConfig`: one flag per field, with the field's type, default, help
+text, choices and check, so ``--help``, the defaults and the checks cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import typing
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, NoReturn
+
+from torchpi2.jobs import TrainConfig, TrainingError, config_fields, flag
+
+
+class Parser(argparse.ArgumentParser):
+    """Reports a bad flag in one line instead of the whole usage block."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _value_type(f: dataclasses.Field) -> type:
+    """``int`` for ``int | None`` and so on."""
+    hint = typing.get_type_hints(TrainConfig)[f.name]
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    return args[0] if args else hint
+
+
+def _parse(kind: type, check: Any) -> Callable[[str], Any]:
+    """An argparse type: text → value of ``kind``, then the field's check, as one-line errors."""
+    noun = {int: "an integer", float: "a number"}.get(kind, "a value")
+
+    def parse(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {noun}, got {text!r}") from None
+        if check is not None:
+            try:
+                check(value)
+            except ValueError as err:
+                raise argparse.ArgumentTypeError(str(err)) from None
+        return value
+
+    return parse
+
+
+def parser() -> argparse.ArgumentParser:
+    """The ``train.py`` parser: one flag per :class:`TrainConfig` field."""
+    p = Parser(
+        prog="train.py",
+        description="Learn DMP shape parameters with PI² and the comparison learners of "
+        "Theodorou, Buchli & Schaal (JMLR 2010).",
+    )
+    for f in config_fields():
+        meta, kind = f.metadata, _value_type(f)
+        text = meta["help"].replace("%", "%%")
+        if kind is bool:
+            name = flag(f.name) if f.default is False else "--no-" + f.name.replace("_", "-")
+            action = "store_true" if f.default is False else "store_false"
+            text = text if f.default is False else "do not " + text
+            p.add_argument(name, dest=f.name, action=action, help=text)
+            continue
+        if f.default is not None and "default:" not in text:
+            text += f" (default: {f.default})"
+        p.add_argument(
+            flag(f.name),
+            dest=f.name,
+            type=_parse(kind, meta["check"]) if meta["choices"] is None else str,
+            choices=meta["choices"],
+            default=f.default,
+            metavar=meta["metavar"],
+            help=text,
+        )
+    return p
+
+
+def config_from_args(argv: list[str] | None = None) -> TrainConfig:
+    """The :class:`TrainConfig` of command-line arguments (exits 2 on a bad flag)."""
+    args = parser().parse_args(argv)
+    return TrainConfig(**{f.name: getattr(args, f.name) for f in config_fields()})
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``train.py``; returns the exit status."""
+    config = config_from_args(argv)
+    from torchpi2.training import train
+
+    try:
+        result = train(config)
+    except TrainingError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        saved = f"; checkpoint written to {config.save}" if config.save else ""
+        print(f"interrupted{saved}", file=sys.stderr)
+        return 130
+    runs = len(result["costs_per_run"])
+    spread = f" ± {result['final_cost_std']:.4g} over {runs} runs" if runs > 1 else ""
+    print(
+        f"{result['learner']} on {result['task']}: cost {result['initial_cost']:.4g} → "
+        f"{result['final_cost']:.4g}{spread} after {result['updates']} updates "
+        f"({result['total_rollouts'][-1]} roll-outs per run, {result['wall_time_s']:.1f} s)"
+    )
+    run_dir = Path(result["run_dir"])
+    print(f"logs: {run_dir}  (tensorboard --logdir {run_dir.parent})")
+    return 0

@@ -1,0 +1,355 @@
+"""The one job path: a :class:`TrainConfig` → :func:`build` → a :class:`Job` → ``Learner.learn``.
+
+``train.py`` (:mod:`torchpi2.cli`), every experiment, the benchmarks and the tests build their
+task, learner and random generator here, so they all start from the same θ and the same random
+numbers for the same settings. :func:`train` adds what a command-line run needs: a run directory,
+TensorBoard, figures, a progress bar, ``summary.json`` and checkpoints.
+
+Every field of :class:`TrainConfig` is a ``train.py`` flag: its type, default, help text and check
+are declared once, on the field (:func:`option`), and :mod:`torchpi2.cli` derives the parser from
+them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import torch
+
+from torchpi2.defaults import tuned
+from torchpi2.learners import LEARNERS, Callback, GradientLearner, History, Learner
+from torchpi2.learners.base import MetricsSink
+from torchpi2.learners.enac import FISHER
+from torchpi2.learners.exploration import MODES
+from torchpi2.tasks import TASKS, Task
+
+DTYPES = {"float64": torch.float64, "float32": torch.float32}
+SEED_LIMIT = 2**63
+"""Seeds are integers in [0, 2^63) (what a torch generator accepts as a non-negative seed)."""
+
+
+class TrainingError(RuntimeError):
+    """A run stopped on bad input or a failed update; the message says what and what was kept."""
+
+
+# ------------------------------------------------------------------------ checks
+
+
+@dataclass(frozen=True)
+class Check:
+    """A requirement on a value, e.g. "a positive integer"; calling it raises ``ValueError``."""
+
+    test: Callable[[Any], bool]
+    requirement: str
+
+    def __call__(self, value: Any) -> Any:
+        if not self.test(value):
+            raise ValueError(f"must be {self.requirement}, got {value}")
+        return value
+
+
+def _finite(x: Any) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _integer(x: Any) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
+POSITIVE_INT = Check(lambda x: _integer(x) and x >= 1, "a positive integer")
+NON_NEGATIVE_INT = Check(lambda x: _integer(x) and x >= 0, "zero or a positive integer")
+AT_LEAST_TWO = Check(lambda x: _integer(x) and x >= 2, "at least 2")
+POSITIVE = Check(lambda x: _finite(x) and x > 0, "a positive number")
+NON_NEGATIVE = Check(lambda x: _finite(x) and x >= 0, "zero or a positive number")
+SEED = Check(lambda x: _integer(x) and 0 <= x < SEED_LIMIT, "an integer in [0, 2^63)")
+
+
+def option(
+    default: Any,
+    help: str,
+    *,
+    check: Check | None = None,
+    choices: Sequence[str] | None = None,
+    metavar: str | None = None,
+    target: str = "job",
+) -> Any:
+    """A :class:`TrainConfig` field: its default, ``--help`` text, check and choices.
+
+    ``target`` says who receives the value: ``"job"``, or ``"task"`` / ``"learner"`` for a
+    constructor keyword of the task or learner (passed only when not ``None``; a task or learner
+    that does not take it refuses it by name).
+    """
+    meta = {"help": help, "check": check, "choices": choices, "metavar": metavar, "target": target}
+    return field(default=default, metadata=meta)
+
+
+TUNED_DEFAULT = "default: the tuned table (torchpi2/defaults.py) for the learner and task"
+
+
+@dataclass
+class TrainConfig:
+    """Settings of one training job; every field except the two dicts is a ``train.py`` flag."""
+
+    task: str = option("viapoint", "task of Section 5", choices=tuple(TASKS))
+    learner: str = option("pi2", "learning algorithm", choices=tuple(LEARNERS))
+    updates: int | None = option(
+        None, "parameter updates, the total when resuming; default: the task's", check=POSITIVE_INT
+    )
+    rollouts: int | None = option(
+        None, "roll-outs per update; default: the task's", check=AT_LEAST_TWO
+    )
+    noise_std: float | None = option(
+        None,
+        f"exploration noise std in θ units; {TUNED_DEFAULT}, else the task's",
+        check=POSITIVE,
+        metavar="SIGMA",
+    )
+    learning_rate: float | None = option(
+        None,
+        f"step size of the gradient learners (reinforce, gpomdp, enac); {TUNED_DEFAULT}",
+        check=POSITIVE,
+        metavar="ALPHA",
+    )
+    reuse: int | None = option(
+        None,
+        "keep the best this many roll-outs of the previous update (Section 5.4); "
+        f"{TUNED_DEFAULT}, else the task's for learners that can reuse (PI², PoWER)",
+        check=NON_NEGATIVE_INT,
+        metavar="K",
+    )
+    exploration: str = option(
+        "active",
+        "active: noise on the most active basis function, held while it stays most active "
+        "(the paper's); constant: noise on all basis functions, held for the roll-out",
+        choices=MODES,
+    )
+    anneal: bool = option(False, "let the noise std fall linearly to 10% over the updates")
+    init_std: float = option(
+        0.1,
+        "std of the Gaussian perturbation of the initial θ of each run (Section 5.1)",
+        check=NON_NEGATIVE,
+        metavar="SIGMA",
+    )
+    seed: int = option(0, "seed of the job's one random generator", check=SEED)
+    runs: int = option(1, "independent runs learned at once as one batch", check=POSITIVE_INT)
+    dof: int | None = option(
+        None,
+        "arm: joints of the planar arm urdf/planar_arm_{D}.urdf (2, 10 and 50 ship; default 2)",
+        check=POSITIVE_INT,
+        metavar="D",
+        target="task",
+    )
+    urdf: str | None = option(
+        None,
+        "arm: the robot, a planar serial chain with an end-effector link 'ee'",
+        metavar="PATH",
+        target="task",
+    )
+    fisher: str | None = option(
+        None,
+        "enac: Fisher matrix per DOF (needs p + 1 roll-outs) or full (d·p + 1); default block",
+        choices=FISHER,
+        target="learner",
+    )
+    device: str = option("cpu", "torch device, e.g. cpu, cuda, cuda:1")
+    dtype: str = option("float64", "floating-point type", choices=tuple(DTYPES))
+    logdir: str = option("runs", "parent folder of the run directory", metavar="DIR")
+    plot_every: int | None = option(
+        None,
+        "updates between trajectory figures; default: a tenth of the updates",
+        check=POSITIVE_INT,
+        metavar="N",
+    )
+    save: str | None = option(
+        None, "checkpoint written at the end, on Ctrl-C and on a failed update", metavar="PATH"
+    )
+    resume: str | None = option(
+        None, "continue from a checkpoint (--updates sets the new total)", metavar="PATH"
+    )
+    progress: bool = option(True, "show a progress bar")
+    task_options: dict[str, Any] = field(default_factory=dict)
+    """Extra keyword arguments of the task's constructor (Python only)."""
+    learner_options: dict[str, Any] = field(default_factory=dict)
+    """Extra keyword arguments of the learner's constructor (Python only)."""
+
+
+def config_fields() -> list[dataclasses.Field]:
+    """The fields of :class:`TrainConfig` that are flags, in ``--help`` order."""
+    return [f for f in dataclasses.fields(TrainConfig) if "help" in f.metadata]
+
+
+def flag(name: str) -> str:
+    """``--learning-rate`` for the field ``learning_rate``."""
+    return "--" + name.replace("_", "-")
+
+
+# ----------------------------------------------------------------------- defaults
+
+
+def fill_defaults(config: TrainConfig) -> TrainConfig:
+    """A copy of ``config`` with the tuned table's and the task's defaults filled in, every value
+    checked. Raises :class:`TrainingError` naming the flag of a bad value."""
+    for f in config_fields():
+        value = getattr(config, f.name)
+        if value is None:
+            continue
+        choices, check = f.metadata["choices"], f.metadata["check"]
+        if choices is not None and value not in choices:
+            what = {"task": "task", "learner": "learner"}.get(f.name, flag(f.name) + " value")
+            raise TrainingError(f"unknown {what} {value!r}; choose from {', '.join(choices)}")
+        if check is not None:
+            try:
+                check(value)
+            except ValueError as err:
+                raise TrainingError(f"{flag(f.name)}: {err}") from None
+    task_cls, learner_cls = TASKS[config.task], LEARNERS[config.learner]
+    table = tuned(config.learner, config.task, config.dof or config.task_options.get("dof"))
+    gradient = issubclass(learner_cls, GradientLearner)
+    if config.learning_rate is not None and not gradient:
+        raise TrainingError(f"learner {config.learner!r} has no learning rate")
+    default_reuse = task_cls.default_reuse if learner_cls.supports_reuse else 0
+    filled = dataclasses.replace(
+        config,
+        updates=task_cls.default_updates if config.updates is None else config.updates,
+        rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
+        noise_std=table.get("noise_std", task_cls.default_noise_std)
+        if config.noise_std is None
+        else config.noise_std,
+        reuse=int(table.get("reuse", default_reuse)) if config.reuse is None else config.reuse,
+        learning_rate=table.get("learning_rate")
+        if config.learning_rate is None
+        else config.learning_rate,
+        task_options={**table.get("task", {}), **config.task_options},
+    )
+    if gradient and filled.learning_rate is None:
+        raise TrainingError(
+            f"no tuned learning rate for {config.learner} on {config.task}; "
+            f"pass --learning-rate (experiments/tune.py finds one)"
+        )
+    return filled
+
+
+def target_options(config: TrainConfig, target: str) -> dict[str, Any]:
+    """The constructor keywords of the task or learner that ``config``'s flags set."""
+    explicit = {
+        f.name: getattr(config, f.name)
+        for f in config_fields()
+        if f.metadata["target"] == target and getattr(config, f.name) is not None
+    }
+    extra = config.task_options if target == "task" else config.learner_options
+    return {**extra, **explicit}
+
+
+def check_options(what: str, cls: type, options: dict[str, Any]) -> None:
+    """Refuse options ``cls(...)`` does not accept, naming them as the flags that set them."""
+    unknown = set(options) - accepted_options(cls)
+    if unknown:
+        flags = ", ".join(flag(name) for name in sorted(unknown))
+        raise TrainingError(f"{what} does not take {flags}")
+
+
+def accepted_options(cls: type) -> set[str]:
+    """Keyword arguments ``cls(...)`` accepts, following ``**kwargs`` up the base classes."""
+    names: set[str] = set()
+    for klass in cls.__mro__:
+        if "__init__" not in vars(klass):
+            continue
+        params = inspect.signature(klass.__init__).parameters.values()
+        names |= {p.name for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)}
+        if not any(p.kind is p.VAR_KEYWORD for p in params):
+            break
+    return names - {"self"}
+
+
+def resolve_device(name: str) -> torch.device:
+    """``torch.device(name)``, checking that it exists on this machine."""
+    try:
+        device = torch.device(name)
+    except RuntimeError as err:
+        raise TrainingError(f"bad device {name!r}: {err}") from err
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise TrainingError(f"device {name!r} requested but CUDA is not available here")
+    return device
+
+
+# ------------------------------------------------------------------------- the job
+
+
+@dataclass
+class Job:
+    """A task, a learner and the one random generator of a filled-in config."""
+
+    config: TrainConfig
+    task: Task
+    learner: Learner
+    generator: torch.Generator
+
+    def learn(
+        self,
+        updates: int | None = None,
+        logger: MetricsSink | None = None,
+        callbacks: Sequence[Callback] = (),
+        history: History | None = None,
+    ) -> History:
+        """``Learner.learn`` on the job's task and generator; by default up to
+        ``config.updates`` updates in all."""
+        if updates is None:
+            updates = self.config.updates - self.learner.updates
+        return self.learner.learn(
+            self.task, updates, self.generator, logger, callbacks=callbacks, history=history
+        )
+
+
+def build(config: TrainConfig, task: Task | None = None) -> Job:
+    """The job of ``config``: defaults filled in and checked, the task on its device and dtype,
+    the generator seeded, and the learner starting from the task's θ plus N(0, init_std²) per
+    run (drawn from that generator).
+
+    ``task`` reuses an already built task of the config's kind (e.g. one MuJoCo world for many
+    jobs); the config's task settings (``dof``, ``urdf``, ``dtype``, ``device``) are then unused.
+    """
+    config = fill_defaults(config)
+    task_cls, learner_cls = TASKS[config.task], LEARNERS[config.learner]
+    task_options = target_options(config, "task")
+    check_options(f"task {config.task!r}", task_cls, task_options)
+    learner_options = target_options(config, "learner")
+    if issubclass(learner_cls, GradientLearner):
+        learner_options["learning_rate"] = config.learning_rate
+    if learner_cls.uses_log_reward:
+        learner_options["log_reward"] = None  # the task's, below
+    check_options(f"learner {config.learner!r}", learner_cls, learner_options)
+    if task is None:
+        device = resolve_device(config.device)
+        try:
+            task = task_cls(**task_options, dtype=DTYPES[config.dtype], device=device)
+        except (TypeError, ValueError, OSError) as err:
+            raise TrainingError(f"task {config.task!r}: {err}") from err
+    elif task.name != config.task:
+        raise TrainingError(f"the given task is {task.name!r}, the config's {config.task!r}")
+    if learner_cls.uses_log_reward:
+        learner_options["log_reward"] = task.log_reward
+    generator = torch.Generator(device=task.dmp.device).manual_seed(config.seed)
+    theta = task.initial_theta()
+    perturbation = torch.randn(
+        (config.runs, *theta.shape), generator=generator, dtype=theta.dtype, device=theta.device
+    )
+    try:
+        learner = learner_cls(
+            task.dmp,
+            theta + config.init_std * perturbation,
+            rollouts=config.rollouts,
+            noise_std=config.noise_std,
+            control_weight=task.control_weight,
+            exploration=config.exploration,
+            anneal_updates=config.updates if config.anneal else None,
+            reuse=config.reuse,
+            **learner_options,
+        )
+    except (TypeError, ValueError) as err:
+        raise TrainingError(f"learner {config.learner!r}: {err}") from err
+    return Job(config, task, learner, generator)
