@@ -1,7 +1,7 @@
 """PI² on a robot of our own: the via-point task in 3-D on the 6-DOF arm urdf/spatial_arm_6.urdf.
 
     python experiments/own_robot.py                 # 10 runs × 1000 updates, about 15 s
-    python experiments/own_robot.py --updates 600 --runs 5 --noise 20 --out /tmp/sweep
+    python experiments/own_robot.py --updates 600 --runs 5 --noise-std 20 --out /tmp/sweep
 
 The same job as ``python train.py --task arm --urdf urdf/spatial_arm_6.urdf --ee tool
 --via 0.4,0.2,0.9 --goal-xyz 0.5,-0.3,0.6 --runs 10`` (README "Your own robot"): the arm starts
@@ -14,13 +14,12 @@ learned, three projections) to ``experiments/results/own_robot_paths.png``.
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import torch
 
-from torchpi2.training import TrainConfig, build_learner, build_task, fill_defaults
+from torchpi2.jobs import TrainConfig, build
 
 ROOT = Path(__file__).resolve().parents[1]
 OPTIONS = {
@@ -36,26 +35,24 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=1000)
     parser.add_argument("--runs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--noise", type=float, help="exploration std (default: the task's)")
+    parser.add_argument("--noise-std", type=float, help="exploration std (default: the task's)")
     parser.add_argument("--out", type=Path, default=ROOT / "experiments" / "results")
     args = parser.parse_args()
 
-    config = fill_defaults(
+    job = build(
         TrainConfig(
             task="arm",
             updates=args.updates,
             runs=args.runs,
             seed=args.seed,
-            noise=args.noise,
-            task_options=OPTIONS,
+            noise_std=args.noise_std,
+            progress=False,
+            **OPTIONS,
         )
     )
-    task = build_task(config)
-    generator = torch.Generator().manual_seed(config.seed)
-    learner = build_learner(config, task, generator)
-    start = time.perf_counter()
-    costs = learner.learn(task, config.updates, generator)  # [U + 1, R]
-    wall = time.perf_counter() - start
+    config, task, learner = job.config, job.task, job.learner
+    history = job.learn()
+    costs, wall = history.costs, history.wall_time_s  # [U + 1, R]
 
     with torch.no_grad():
         initial = task.rollout(task.initial_theta()[None])
@@ -66,7 +63,7 @@ def main() -> None:
     print(f"goal posture by IK: residual {task.goal_residual:.2e} m")
     print(
         f"PI², {config.runs} runs × {config.updates} updates × {config.rollouts} roll-outs, "
-        f"noise {config.noise:g}: cost {costs[0].mean():.4g} → {costs[-1].mean():.4g} ± "
+        f"noise std {config.noise_std:g}: cost {costs[0].mean():.4g} → {costs[-1].mean():.4g} ± "
         f"{costs[-1].std():.3g} ({costs[0].mean() / costs[-1].mean():.0f}×) in {wall:.1f} s"
     )
     ratio = costs[0] / costs

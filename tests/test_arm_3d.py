@@ -12,7 +12,7 @@ import pytest
 import torch
 from conftest import pi2_for
 
-from torchpi2.dmp import Rollout
+from torchpi2.dmp import Trajectory
 from torchpi2.robots import KinematicChain, URDFError
 from torchpi2.tasks import Arm
 
@@ -227,7 +227,7 @@ def test_via_point_in_3d_and_the_limit_penalty(arm: Arm) -> None:
     gen = torch.Generator().manual_seed(1)
     position = (torch.rand(3, T, 6, generator=gen, dtype=F64) * 2 - 1) * 1.5  # within limits
     acc = torch.randn(3, T, 6, generator=gen, dtype=F64)
-    q = arm.cost(Rollout(position, position, acc))
+    q = arm.cost(Trajectory(position, position, acc))
     rank = torch.arange(6, 0, -1, dtype=F64)
     expected = (0.1 * rank * acc.square()).sum(-1) / rank.sum()
     miss = (hand_fk(position[:, 29]) - torch.tensor(VIA, dtype=F64)).square().sum(-1)
@@ -237,8 +237,8 @@ def test_via_point_in_3d_and_the_limit_penalty(arm: Arm) -> None:
     outside = position.clone()
     outside[..., 1] = 1.9
     outside[..., 3] = 10.0
-    extra = arm.cost(Rollout(outside, position, acc)) - arm.cost(
-        Rollout(outside.clone().index_fill_(-1, torch.tensor([1]), 1.8), position, acc)
+    extra = arm.cost(Trajectory(outside, position, acc)) - arm.cost(
+        Trajectory(outside.clone().index_fill_(-1, torch.tensor([1]), 1.8), position, acc)
     )
     off = torch.arange(T) != 29  # at 300 ms joint 2 moves the end-effector too
     torch.testing.assert_close(extra[:, off], torch.full((3, T - 1), 1e8 * 0.1**2, dtype=F64))
@@ -248,8 +248,8 @@ def test_via_point_in_3d_and_the_limit_penalty(arm: Arm) -> None:
     planar = Arm(dof=2)
     beyond = torch.full((1, T, 2), 4.0, dtype=F64)
     assert planar.limit_weight == 0.0 and arm.limit_weight == 1e8
-    off = planar.cost(Rollout(beyond, beyond, beyond))
-    on = Arm(dof=2, limit_weight=1.0).cost(Rollout(beyond, beyond, beyond))
+    off = planar.cost(Trajectory(beyond, beyond, beyond))
+    on = Arm(dof=2, limit_weight=1.0).cost(Trajectory(beyond, beyond, beyond))
     torch.testing.assert_close(on - off, torch.full((1, T), 2 * (4 - math.pi) ** 2, dtype=F64))
 
 
@@ -304,7 +304,7 @@ def test_pi2_cuts_the_3d_via_point_cost_10x(arm: Arm) -> None:
     (2.6e7 → about 1.5e6; after 600 updates 1000×, G passed within 2 mm).
     """
     learner, gen = pi2_for(arm, 5, 0)
-    costs = learner.learn(arm, 300, gen)
+    costs = learner.learn(arm, 300, gen).costs
     assert bool((costs[0] > 2e7).all())  # the start misses G by about half a metre
     assert bool((costs[-1] < costs[0] / 10).all()), costs[0] / costs[-1]
 
@@ -321,10 +321,9 @@ def test_cli_runs_on_the_spatial_arm(tmp_path: Path, train_cli) -> None:
     assert out.returncode == 0, out.stderr
     (run_dir,) = (tmp_path / "tmp").iterdir()
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["config"]["task_options"] == {
-        "urdf": str(SPATIAL), "ee": "tool", "via": [0.4, 0.2, 0.9], "via_time": 0.25,
-        "goal_xyz": [0.5, -0.3, 0.6],
-    }  # fmt: skip
+    config = summary["config"]
+    assert (config["urdf"], config["ee"], config["via"]) == (str(SPATIAL), "tool", [0.4, 0.2, 0.9])
+    assert (config["via_time"], config["goal_xyz"]) == (0.25, [0.5, -0.3, 0.6])
     assert summary["costs"][-1] < summary["costs"][0]
 
 

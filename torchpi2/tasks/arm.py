@@ -40,7 +40,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import DMP, Rollout
+from torchpi2.dmp import DMP, Trajectory
 from torchpi2.robots.ik import inverse_kinematics
 from torchpi2.robots.kinematics import KinematicChain
 from torchpi2.robots.urdf import URDFError, load_urdf, urdf_file
@@ -198,8 +198,8 @@ class Arm(Task):
     """
 
     name: ClassVar[str] = "arm"
-    default_noise: ClassVar[float] = 10.0
-    """One value for every d (chosen by the sweep of ``scripts/benchmark_arm.py --sweep``: the
+    default_noise_std: ClassVar[float] = 10.0
+    """One value for every d (chosen by ``experiments/arm_noise_sweep.py``: the
     lowest cost after 1000 updates for 2, 10 and 50 DOFs; 20 converges about twice as fast to a
     15-20 % higher cost)."""
     default_updates: ClassVar[int] = 1000
@@ -284,7 +284,7 @@ class Arm(Task):
                 f"{self.end_effector_name!r} does not stay in a plane z = const: give (x, y, z)"
             )
         self.via_time, self.via_weight = float(via_time), float(via_weight)
-        self.via_index = self.step_index(via_time)
+        self.via_index = self.time_index(via_time)
         self.acceleration_weight = float(acceleration_weight)
         self.theta_penalty = float(theta_penalty)
         if limit_weight is None:
@@ -374,14 +374,14 @@ class Arm(Task):
 
     # ------------------------------------------------------------------------ cost
 
-    def cost(self, rollout: Rollout) -> Tensor:
-        acc = rollout.acceleration.square()  # [..., T, d]
+    def cost(self, trajectory: Trajectory) -> Tensor:
+        acc = trajectory.acceleration.square()  # [..., T, d]
         q = self.acceleration_weight * (acc * self.dof_weight).sum(-1)  # [..., T]
-        x = self.end_effector(rollout.position[..., self.via_index, :])  # [..., 2 or 3]
+        x = self.end_effector(trajectory.position[..., self.via_index, :])  # [..., 2 or 3]
         miss = (x - self.via).square().sum(-1)
         q = q + self.via_weight * miss[..., None] * self._via_step
         if self._limited:
-            q = q + self.limit_weight * self.limit_excess(rollout.position).square().sum(-1)
+            q = q + self.limit_weight * self.limit_excess(trajectory.position).square().sum(-1)
         return q
 
     # --------------------------------------------------------------------- logging
@@ -400,7 +400,7 @@ class Arm(Task):
             "limit_weight": self.limit_weight,
         }
 
-    def figure(self, rollouts: Mapping[str, Rollout]) -> Figure:
+    def figure(self, trajectories: Mapping[str, Trajectory]) -> Figure:
         """End-effector paths of the roll-outs (``[T, d]`` each) with G, and a stroboscopic
         sketch of the arm along the last one (as Figure 3b,d,f); for an arm that is not
         :attr:`planar`, in three orthogonal projections with the goal too."""
@@ -410,7 +410,7 @@ class Arm(Task):
         with torch.no_grad():
             arms = {
                 label: self.link_positions(torch.cat([start, r.position.detach()]))
-                for label, r in rollouts.items()
+                for label, r in trajectories.items()
             }
         paths = {label: a[:, -1] for label, a in arms.items()}
         arm = next(reversed(arms.values())) if arms else None
@@ -419,7 +419,7 @@ class Arm(Task):
             return arm_paths(paths, via=via, arm=arm, title=f"{self.dmp.dof}-DOF arm")
         with torch.no_grad():
             excess = max(
-                (float(self.limit_excess(r.position).max()) for r in rollouts.values()),
+                (float(self.limit_excess(r.position).max()) for r in trajectories.values()),
                 default=0.0,
             )
             goal = tuple(self.position(self.dmp.goal).tolist())
