@@ -11,7 +11,10 @@ installed torchpi2 runs the same command line as ``python -m torchpi2``.
 
 import sys
 
-from torchpi2.cli import main
-
 if __name__ == "__main__":
+    try:
+        from torchpi2.cli import main
+    except KeyboardInterrupt:  # Ctrl-C while torch imports: nothing was learned yet
+        print("interrupted before anything was learned", file=sys.stderr)
+        sys.exit(130)
     sys.exit(main())

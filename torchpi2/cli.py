@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import signal
 import sys
 import typing
 from collections.abc import Callable
@@ -14,6 +15,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from torchpi2.jobs import TrainConfig, TrainingError, config_fields, flag
+from torchpi2.learners import Callback, Learner
 
 
 class Parser(argparse.ArgumentParser):
@@ -85,20 +87,63 @@ def config_from_args(argv: list[str] | None = None) -> TrainConfig:
     return TrainConfig(**{f.name: getattr(args, f.name) for f in config_fields()})
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run ``train.py``; returns the exit status."""
-    config = config_from_args(argv)
-    from torchpi2.training import train
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``kill``, ``docker stop``, Slurm, Ray): handled like Ctrl-C, exit status 143."""
 
-    try:
-        result = train(config)
-    except TrainingError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        saved = f"; checkpoint written to {config.save}" if config.save else ""
-        print(f"interrupted{saved}", file=sys.stderr)
-        return 130
+
+class Signals(Callback):
+    """SIGINT (Ctrl-C) and SIGTERM stop the run at the end of the update in progress.
+
+    The first signal is only remembered, so it can neither be swallowed by a third-party
+    ``except BaseException`` (some imports have one) nor cut an update in half; :meth:`check`,
+    called after the job is built and before every update, raises it as ``KeyboardInterrupt``
+    (:class:`Terminated` for SIGTERM), and the run writes its checkpoint and summary. A second
+    signal interrupts at once.
+    """
+
+    def __init__(self) -> None:
+        self.received: list[int] = []
+
+    def __enter__(self) -> Signals:
+        self.previous = {s: signal.signal(s, self.handle) for s in (signal.SIGINT, signal.SIGTERM)}
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for number, handler in self.previous.items():
+            signal.signal(number, handler)
+
+    def handle(self, number: int, frame: object) -> None:
+        self.received.append(number)
+        if len(self.received) > 1:
+            self.check()
+
+    def check(self) -> None:
+        """Raise the interrupt of the last signal received, if any."""
+        if self.received:
+            raise Terminated if self.received[-1] == signal.SIGTERM else KeyboardInterrupt
+
+    def before_update(self, learner: Learner) -> None:
+        self.check()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``train.py``; returns the exit status (0, 1 on an error, 2 on a bad flag, 130 on
+    Ctrl-C, 143 on SIGTERM)."""
+    config = config_from_args(argv)
+    with Signals() as signals:
+        try:
+            from torchpi2.training import train
+
+            signals.check()
+            result = train(config, callbacks=[signals])
+            signals.check()  # a signal during the last update: the run is saved, say so
+        except TrainingError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 1
+        except KeyboardInterrupt as err:
+            saved = f"; checkpoint written to {config.save}" if config.save else ""
+            print(f"interrupted{saved}", file=sys.stderr)
+            return 143 if isinstance(err, Terminated) else 130
     runs = len(result["costs_per_run"])
     spread = f" ± {result['final_cost_std']:.4g} over {runs} runs" if runs > 1 else ""
     print(

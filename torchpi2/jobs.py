@@ -128,7 +128,11 @@ class TrainConfig:
         "(the paper's); constant: noise on all basis functions, held for the roll-out",
         choices=MODES,
     )
-    anneal: bool = option(False, "let the noise std fall linearly to 10% over the updates")
+    anneal: bool = option(
+        False,
+        "anneal the noise std as σ·max(0.1, (U − u)/U) over the U updates (the authors' "
+        "schedule: 10% from 90% of the updates on)",
+    )
     init_std: float = option(
         0.1,
         "std of the Gaussian perturbation of the initial θ of each run (Section 5.1)",
@@ -166,10 +170,22 @@ class TrainConfig:
         metavar="N",
     )
     save: str | None = option(
-        None, "checkpoint written at the end, on Ctrl-C and on a failed update", metavar="PATH"
+        None,
+        "checkpoint written during the run (--save-every), at the end, on Ctrl-C or SIGTERM and "
+        "on a failed update; always replaced atomically",
+        metavar="PATH",
+    )
+    save_every: int | None = option(
+        None,
+        "updates between checkpoints; default: every 30 s of learning",
+        check=POSITIVE_INT,
+        metavar="N",
     )
     resume: str | None = option(
-        None, "continue from a checkpoint (--updates sets the new total)", metavar="PATH"
+        None,
+        "continue from a checkpoint with its settings; only --updates (the new total), --save, "
+        "--save-every, --plot-every and --no-progress may change",
+        metavar="PATH",
     )
     progress: bool = option(True, "show a progress bar")
     task_options: dict[str, Any] = field(default_factory=dict)
@@ -277,6 +293,43 @@ def resolve_device(name: str) -> torch.device:
     return device
 
 
+WORKING_COPIES = 6
+"""Tensors of the size of one update's exploration ``[R, K, T, d, p]`` an update may hold at once
+(noise, parameters, kept roll-outs, products): a margin over the 3.3-3.7 measured for PI² on the
+via-point, reach and 50-DOF arm tasks (peak resident memory during updates, float64)."""
+
+
+def available_memory(device: torch.device) -> int | None:
+    """Bytes free for tensors on ``device`` (``None`` if unknown)."""
+    if device.type == "cuda":
+        return int(torch.cuda.mem_get_info(device)[0])
+    try:
+        with open("/proc/meminfo") as f:
+            info = dict(line.split(":", 1) for line in f)
+        return int(info["MemAvailable"].split()[0]) * 1024
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def update_bytes(config: TrainConfig, task: Task) -> int:
+    """Estimated memory of one update of ``config`` on ``task`` in bytes."""
+    dmp = task.dmp
+    values = config.runs * config.rollouts * dmp.n_steps * dmp.dof * dmp.n_basis
+    return values * torch.finfo(dmp.dtype).bits // 8 * WORKING_COPIES
+
+
+def check_memory(config: TrainConfig, task: Task) -> None:
+    """Refuse a job whose update would not fit in the free memory, before allocating it."""
+    need, free = update_bytes(config, task), available_memory(task.dmp.device)
+    if free is not None and need > free:
+        gib = 2.0**30
+        raise TrainingError(
+            f"--runs {config.runs} × --rollouts {config.rollouts}: one update needs about "
+            f"{need / gib:.1f} GiB, more than the {free / gib:.1f} GiB free on "
+            f"{task.dmp.device}; use fewer runs or roll-outs"
+        )
+
+
 # ------------------------------------------------------------------------- the job
 
 
@@ -333,6 +386,7 @@ def build(config: TrainConfig, task: Task | None = None) -> Job:
         raise TrainingError(f"the given task is {task.name!r}, the config's {config.task!r}")
     if learner_cls.uses_log_reward:
         learner_options["log_reward"] = task.log_reward
+    check_memory(config, task)
     generator = torch.Generator(device=task.dmp.device).manual_seed(config.seed)
     theta = task.initial_theta()
     perturbation = torch.randn(

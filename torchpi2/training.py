@@ -7,44 +7,96 @@ The loop is ``Learner.learn``; everything here is a :class:`~torchpi2.learners.C
 from __future__ import annotations
 
 import dataclasses
-import json
+import itertools
+import time
+from collections.abc import Sequence
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
 import torch
 
-from torchpi2.jobs import Job, TrainConfig, TrainingError, build
+from torchpi2.checkpoints import (
+    PathError,
+    check_output_dir,
+    check_output_file,
+    load_checkpoint,
+    save_checkpoint,
+    save_json,
+)
+from torchpi2.jobs import Job, TrainConfig, TrainingError, build, config_fields, flag
 from torchpi2.learners import Callback, History, Learner
 from torchpi2.logging import Logger, MultiLogger, TensorBoardLogger, hparams_markdown
 
-
-def load_checkpoint(path: str) -> dict[str, Any]:
-    """Read a checkpoint written by :func:`train`, with a clear error if it cannot be used."""
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
-    except FileNotFoundError as err:
-        raise TrainingError(f"checkpoint {path!r} not found") from err
-    except Exception as err:  # torch raises many types for corrupt files
-        raise TrainingError(f"checkpoint {path!r} is not readable: {err}") from err
-    if not isinstance(state, dict) or not {"config", "learner", "generator"} <= state.keys():
-        raise TrainingError(f"checkpoint {path!r} is not a torchpi2 checkpoint")
-    return state
+RESUMABLE = ("updates", "save", "save_every", "resume", "plot_every", "progress")
+"""Settings a resume may change; every other setting is the checkpoint's."""
+SAVE_INTERVAL_S = 30.0
+"""Seconds of learning between checkpoints when ``--save-every`` is not given."""
 
 
 def new_run_dir(config: TrainConfig) -> Path:
-    """``{logdir}/{task}__{learner}__{seed}__{time}``, made unique."""
+    """``{logdir}/{task}__{learner}__{seed}__{time}``, made unique without a race: two runs that
+    start in the same second get two directories."""
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     base = Path(config.logdir) / f"{config.task}__{config.learner}__{config.seed}__{stamp}"
-    path, n = base, 1
-    while path.exists():
-        path, n = base.with_name(f"{base.name}-{n}"), n + 1
-    path.mkdir(parents=True)
-    return path
+    base.parent.mkdir(parents=True, exist_ok=True)
+    for n in itertools.count():
+        path = base if n == 0 else base.with_name(f"{base.name}-{n}")
+        try:
+            path.mkdir()
+        except FileExistsError:
+            continue
+        return path
+    raise AssertionError("unreachable")
+
+
+def check_paths(config: TrainConfig) -> None:
+    """Every path of ``config`` usable, before any work: one :class:`TrainingError` naming the
+    path and the reason otherwise."""
+    try:
+        if config.save is not None:
+            check_output_file(config.save, "--save")
+        if config.resume is None:
+            check_output_dir(config.logdir, "--logdir")
+    except PathError as err:
+        raise TrainingError(str(err)) from None
+
+
+def resumed_config(config: TrainConfig, checkpoint: dict[str, Any]) -> TrainConfig:
+    """The checkpoint's config with the settings a resume may change taken from ``config``.
+
+    Raises :class:`TrainingError` listing the settings ``config`` gives that contradict the
+    checkpoint (a setting counts as given when it differs from the default).
+    """
+    saved = TrainConfig(**checkpoint["config"])
+    default = TrainConfig()
+    clashes = [
+        f"{flag(f.name)} {getattr(config, f.name)} (checkpoint: {getattr(saved, f.name)})"
+        for f in config_fields()
+        if f.name not in RESUMABLE
+        and getattr(config, f.name) != getattr(default, f.name)
+        and getattr(config, f.name) != getattr(saved, f.name)
+    ]
+    if clashes:
+        allowed = ", ".join(flag(name) for name in RESUMABLE if name != "progress")
+        raise TrainingError(
+            f"--resume {config.resume} continues the checkpoint's run and cannot change "
+            f"{'; '.join(clashes)}; only {allowed} and --no-progress may change"
+        )
+    return dataclasses.replace(
+        saved,
+        updates=config.updates if config.updates is not None else saved.updates,
+        save=config.save,
+        save_every=config.save_every,
+        resume=config.resume,
+        plot_every=config.plot_every if config.plot_every is not None else saved.plot_every,
+        progress=config.progress,
+    )
 
 
 class Checkpointer(Callback):
-    """Writes the checkpoint of a run (when ``config.save`` is set).
+    """Writes the checkpoint and ``summary.json`` of a run, every ``config.save_every`` updates
+    (or every :data:`SAVE_INTERVAL_S` of learning) and when :meth:`save` is called.
 
     It remembers the generator state at the start of the update in progress, so that an update
     interrupted before θ changed is redone from the same random numbers on resume.
@@ -53,29 +105,41 @@ class Checkpointer(Callback):
     def __init__(self, job: Job, run_dir: Path, history: History) -> None:
         self.job, self.run_dir, self.history = job, run_dir, history
         self.pending = (job.learner.updates, job.generator.get_state())
+        self.saved_at = time.perf_counter()
 
     def before_update(self, learner: Learner) -> None:
         self.pending = (learner.updates, self.job.generator.get_state())
+
+    def after_update(self, learner: Learner, metrics: dict[str, Any], history: History) -> None:
+        every = self.job.config.save_every
+        due = (
+            learner.updates % every == 0
+            if every is not None
+            else time.perf_counter() - self.saved_at >= SAVE_INTERVAL_S
+        )
+        if due:
+            self.save()
 
     def generator_state(self) -> torch.Tensor:
         updates, state = self.pending
         return state if self.job.learner.updates == updates else self.job.generator.get_state()
 
-    def save(self) -> None:
-        path = self.job.config.save
-        if path is None:
-            return
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        torch.save(
-            {
-                "config": dataclasses.asdict(self.job.config),
-                "learner": self.job.learner.state_dict(),
-                "generator": self.generator_state(),
-                "history": self.history.state_dict(),
-                "run_dir": str(self.run_dir),
-            },
-            path,
-        )
+    def save(self) -> dict[str, Any]:
+        """Write the summary and, with ``--save``, the checkpoint; returns the summary."""
+        config = self.job.config
+        if config.save is not None:
+            save_checkpoint(
+                config.save,
+                {
+                    "config": dataclasses.asdict(config),
+                    "learner": self.job.learner.state_dict(),
+                    "generator": self.generator_state(),
+                    "history": self.history.state_dict(),
+                    "run_dir": str(self.run_dir.resolve()),
+                },
+            )
+        self.saved_at = time.perf_counter()
+        return summary(self.job, self.history, self.run_dir)
 
 
 class Figures(Callback):
@@ -135,36 +199,44 @@ def summary(job: Job, history: History, run_dir: Path) -> dict[str, Any]:
         "run_dir": str(run_dir),
         "config": dataclasses.asdict(job.config),
     }
-    (run_dir / "summary.json").write_text(json.dumps(result, indent=1))
+    save_json(run_dir / "summary.json", result)
     return result
 
 
-def train(config: TrainConfig, logger: Logger | None = None) -> dict[str, Any]:
+def train(
+    config: TrainConfig, logger: Logger | None = None, callbacks: Sequence[Callback] = ()
+) -> dict[str, Any]:
     """Run one job; returns the summary (also written to ``summary.json`` in the run directory).
 
-    On a failed update (e.g. a NaN cost) or Ctrl-C, the checkpoint (if ``save`` is set) and the
-    summary keep everything learned up to the last good update, then :class:`TrainingError` or
-    ``KeyboardInterrupt`` is raised.
+    Every path is checked and the job built before the first roll-out. During the run the
+    checkpoint (with ``save``) and the summary are written every ``save_every`` updates (default:
+    every 30 s of learning), atomically. On a failed update (e.g. a NaN cost) or an interrupt
+    (``KeyboardInterrupt``, which SIGTERM raises under :mod:`torchpi2.cli`) they are written with
+    everything learned up to the last good update, then :class:`TrainingError` or the interrupt is
+    raised. ``callbacks`` run after the run's own (e.g. to stop on a signal).
     """
     checkpoint = None
     if config.resume is not None:
-        checkpoint = load_checkpoint(config.resume)
-        saved = TrainConfig(**checkpoint["config"])
-        config = dataclasses.replace(
-            saved,
-            updates=config.updates if config.updates is not None else saved.updates,
-            save=config.save,
-            resume=config.resume,
-            progress=config.progress,
-        )
+        try:
+            checkpoint = load_checkpoint(config.resume)
+        except PathError as err:
+            raise TrainingError(str(err)) from None
+        config = resumed_config(config, checkpoint)
+    check_paths(config)
     job = build(config)
     config, learner = job.config, job.learner
     if checkpoint is not None:
-        learner.load_state_dict(checkpoint["learner"])
-        job.generator.set_state(checkpoint["generator"])
-        history = History.from_state_dict(checkpoint["history"], job.task.dmp.device)
+        try:
+            learner.load_state_dict(checkpoint["learner"])
+            job.generator.set_state(checkpoint["generator"])
+            history = History.from_state_dict(checkpoint["history"], job.task.dmp.device)
+        except (KeyError, TypeError, ValueError, RuntimeError) as err:
+            raise TrainingError(f"checkpoint {config.resume!r} does not fit: {err}") from None
         run_dir = Path(checkpoint["run_dir"])
-        run_dir.mkdir(parents=True, exist_ok=True)
+        try:
+            check_output_dir(run_dir, "the checkpoint's run directory")
+        except PathError as err:
+            raise TrainingError(str(err)) from None
         if learner.updates >= config.updates:
             raise TrainingError(
                 f"checkpoint {config.resume!r} already has {learner.updates} updates; "
@@ -180,20 +252,19 @@ def train(config: TrainConfig, logger: Logger | None = None) -> dict[str, Any]:
     hparams = {k: v for k, v in hparams.items() if k not in ("task_options", "learner_options")}
     figures = Figures(job, log, config.plot_every or -(-config.updates // 10))  # ~10 a run
     checkpointer = Checkpointer(job, run_dir, history)
-    callbacks: list[Callback] = [checkpointer, figures]
+    run_callbacks: list[Callback] = [checkpointer, figures, *callbacks]
     bar = ProgressBar(job) if config.progress else None
     if bar is not None:
-        callbacks.append(bar)
+        run_callbacks.append(bar)
     try:
         if checkpoint is None:
             log.log_text("hyperparameters", hparams_markdown(hparams))
             figures.plot(0)
-        job.learn(logger=log, callbacks=callbacks, history=history)
+        job.learn(logger=log, callbacks=run_callbacks, history=history)
     finally:
         if bar is not None:
             bar.close()
-        checkpointer.save()
-        result = summary(job, history, run_dir)
+        result = checkpointer.save()
         log.log_hparams(hparams, {"hparam/final_cost": result["final_cost"]})
         log.close()
     if history.failure is not None:

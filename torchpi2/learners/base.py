@@ -162,8 +162,9 @@ class Learner(ABC):
         noise_std: exploration standard deviation in θ units, a float or ``[d]``.
         control_weight: control-cost weight r_d, a float or ``[d]`` (see module docstring).
         exploration: ``"active"`` (noise on the most active basis function) or ``"constant"``.
-        anneal_updates: if set, the noise std falls linearly to ``anneal_min`` times its initial
-            value over this many updates and stays there.
+        anneal_updates: if set (U), the noise std of update u (0, 1, ...) is
+            σ · max(anneal_min, (U - u) / U), the authors' schedule: it reaches ``anneal_min``
+            at u = (1 - anneal_min) U and stays there. Checkpointed, so a resume continues it.
         anneal_min: final fraction of the noise std when annealing.
         reuse: keep the best ``reuse`` roll-outs of the previous update (Section 5.4), so after the
             first update only ``rollouts - reuse`` new roll-outs are run per update.
@@ -445,6 +446,7 @@ class Learner(ABC):
             "theta": self.theta.clone(),
             "updates": self.updates,
             "total_rollouts": self.total_rollouts,
+            "anneal_updates": self.anneal_updates,
             "kept": None if self._kept is None else tuple(t.clone() for t in self._kept),
         }
         state.update(self._extra_state())
@@ -462,6 +464,7 @@ class Learner(ABC):
         kept = state.get("kept")
         self.theta = theta.clone()
         self.updates, self.total_rollouts = int(state["updates"]), int(state["total_rollouts"])
+        self.anneal_updates = state.get("anneal_updates", self.anneal_updates)
         self._kept = None if kept is None else tuple(t.to(self.theta.device) for t in kept)
         self._load_extra_state(state)
 
