@@ -37,6 +37,9 @@ TUNED: dict[tuple[str, str], dict[str, Any]] = {
     ("enac", "arm:10"): {"noise": 2.0, "learning_rate": 0.01},
     ("enac", "arm:50"): {"noise": 5.0, "learning_rate": 0.01},
     ("power", "viapoint"): {"noise": 20.0, "reuse": 5, "task": {"reward_temperature": 100.0}},
+    # backprop: Adam's step α in θ units, from a probe of α ∈ {1, 3, 10, 30, 100} (10 runs,
+    # seed 0); the other tasks use its default α = 10 (no exploration, so no noise).
+    ("backprop", "arm"): {"learning_rate": 30.0},
 }
 """(learner, task) → {"noise": σ, "learning_rate": α, "reuse": k, "task": {task options}};
 absent keys use the task's defaults. PoWER's row sets the via-point reward's λ (r̃ = exp(-r/λ))."""

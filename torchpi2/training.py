@@ -134,7 +134,7 @@ def build_learner(config: TrainConfig, task: Task, generator: torch.Generator) -
     )
     cls = LEARNERS[config.learner]
     options = dict(config.learner_options)
-    if issubclass(cls, GradientLearner):
+    if config.learning_rate is not None:
         options["learning_rate"] = config.learning_rate
     if cls.uses_log_reward:
         options["log_reward"] = task.log_reward
@@ -166,13 +166,17 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
     task_cls, learner_cls = TASKS[config.task], LEARNERS[config.learner]
     table = tuned(config.learner, config.task, config.task_options.get("dof"))
     gradient = issubclass(learner_cls, GradientLearner)
-    if config.learning_rate is not None and not gradient:
+    if config.learning_rate is not None and "learning_rate" not in accepted_options(learner_cls):
         raise TrainingError(f"learner {config.learner!r} has no learning rate")
+    if learner_cls.differentiates:
+        config = differentiable_defaults(config, task_cls)
     config = dataclasses.replace(
         config,
         updates=task_cls.default_updates if config.updates is None else config.updates,
         rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
-        noise=table.get("noise", task_cls.default_noise) if config.noise is None else config.noise,
+        noise=table.get("noise", task_cls.default_noise)
+        if config.noise is None and not learner_cls.differentiates
+        else config.noise,
         reuse=int(table.get("reuse", task_cls.default_reuse if learner_cls.supports_reuse else 0))
         if config.reuse is None
         else config.reuse,
@@ -190,15 +194,41 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
         raise TrainingError(f"--learning-rate must be positive, got {config.learning_rate}")
     if config.updates < 1:
         raise TrainingError(f"--updates must be at least 1, got {config.updates}")
-    if config.rollouts < 2:
+    if config.rollouts < 2 and not learner_cls.differentiates:
         raise TrainingError(f"--rollouts must be at least 2, got {config.rollouts}")
-    if not config.noise > 0 or config.noise == float("inf"):
+    if config.noise is not None and (not config.noise > 0 or config.noise == float("inf")):
         raise TrainingError(f"--noise must be a positive number, got {config.noise}")
     if config.init_std < 0:
         raise TrainingError(f"--init-std must be non-negative, got {config.init_std}")
     if config.plot_every is not None and config.plot_every < 1:
         raise TrainingError(f"--plot-every must be at least 1, got {config.plot_every}")
     return config
+
+
+def differentiable_defaults(config: TrainConfig, task_cls: type[Task]) -> TrainConfig:
+    """``config`` for a learner that differentiates the cost (``backprop``): the task must be
+    differentiable, and the exploration flags, which it would ignore, are refused."""
+    if not task_cls.differentiable:
+        raise TrainingError(
+            f"learner {config.learner!r} needs a differentiable task; task {config.task!r} "
+            "is not (its cost comes from a physics simulation)"
+        )
+    given = [
+        flag
+        for flag, bad in (
+            ("--rollouts", config.rollouts not in (None, 1)),
+            ("--noise", config.noise is not None),
+            ("--reuse", config.reuse not in (None, 0)),
+            ("--anneal", config.anneal),
+            ("--exploration", config.exploration != "active"),
+        )
+        if bad
+    ]
+    if given:
+        raise TrainingError(
+            f"learner {config.learner!r} does not explore; it takes no {', '.join(given)}"
+        )
+    return dataclasses.replace(config, rollouts=1, reuse=0)
 
 
 def load_checkpoint(path: str) -> dict[str, Any]:

@@ -1,5 +1,6 @@
 """Learners: PI² and the paper's comparison algorithms, on one ask/tell base class."""
 
+from torchpi2.learners.backprop import Backprop
 from torchpi2.learners.base import Exploration, Learner, NonFiniteCostError, UpdateError
 from torchpi2.learners.enac import ENAC
 from torchpi2.learners.gpomdp import GPOMDP
@@ -9,7 +10,7 @@ from torchpi2.learners.power import PoWER
 from torchpi2.learners.reinforce import Reinforce
 
 LEARNERS: dict[str, type[Learner]] = {
-    cls.name: cls for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER)
+    cls.name: cls for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER, Backprop)
 }
 """Learner classes by their ``--learner`` name."""
 
@@ -18,6 +19,7 @@ __all__ = [
     "GPOMDP",
     "LEARNERS",
     "PI2",
+    "Backprop",
     "Exploration",
     "GradientLearner",
     "Learner",

@@ -119,6 +119,8 @@ class Learner(ABC):
     supports_reuse: ClassVar[bool] = True
     uses_log_reward: ClassVar[bool] = False
     """True for learners that need the task's probability-like reward (``log_reward=``)."""
+    differentiates: ClassVar[bool] = False
+    """True for learners that differentiate the objective (they need a differentiable task)."""
 
     def __init__(
         self,
@@ -305,8 +307,12 @@ class Learner(ABC):
 
     def evaluate(self, objective: Objective) -> Tensor:
         """``[R]`` total cost J of the noiseless roll-out of the current θ."""
-        q = objective(self.theta[:, None, None])  # [R, 1, T]
-        control = control_cost(self.theta, self.control_weight) * self.dmp.n_steps
+        return self.noiseless_cost(objective, self.theta)
+
+    def noiseless_cost(self, objective: Objective, theta: Tensor) -> Tensor:
+        """``[R]`` total cost J(θ) = Σ_t q_t + T · ½ Σ_d r_d θ_dᵀθ_d of θ ``[R, d, p]``."""
+        q = objective(theta[:, None, None])  # [R, 1, T]
+        control = control_cost(theta, self.control_weight) * self.dmp.n_steps
         return q.sum(-1)[:, 0] + control
 
     # --------------------------------------------------------------- the loop

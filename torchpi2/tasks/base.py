@@ -47,6 +47,9 @@ class Task(ABC):
     default_updates: ClassVar[int] = 100
     default_rollouts: ClassVar[int] = 15
     default_reuse: ClassVar[int] = 0
+    differentiable: ClassVar[bool] = True
+    """Whether the cost is a differentiable torch function of θ (the ``backprop`` learner needs
+    it); False for a task whose roll-outs leave torch, such as a physics simulation."""
 
     dmp: DMP
     control_weight: Tensor

@@ -241,6 +241,7 @@ class Dog(Task):
     default_updates: ClassVar[int] = 19  # 10 + 18 × 5 = 100 roll-outs
     default_rollouts: ClassVar[int] = 10
     default_reuse: ClassVar[int] = 5
+    differentiable: ClassVar[bool] = False  # MuJoCo roll-outs: no gradient through the physics
 
     def __init__(
         self,

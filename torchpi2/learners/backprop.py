@@ -1,0 +1,207 @@
+"""A model-based reference: Adam on the exact gradient of the noiseless cost, by autograd.
+
+Every cost of the reach, via-point and arm tasks is a differentiable function of θ: the DMP
+roll-out is one linear map, the arm's forward kinematics is a pytorch-kinematics chain and the
+costs are sums of squares. :class:`Backprop` differentiates the same total cost the learning
+curves show,
+
+    J(θ) = Σ_t q_t(θ) + T · ½ Σ_d r_d θ_dᵀθ_d ,
+
+with ``torch.autograd`` through ``DMP.rollout``, the kinematics and the task cost, and takes one
+Adam step per update. It does no exploration. A roll-out here is the one noiseless roll-out of θ
+that is differentiated; like every learner's noiseless evaluation after the update, that one is
+not counted, so ``rollouts_done`` grows by 1 per update.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, ClassVar
+
+import torch
+from torch import Tensor
+
+from torchpi2.dmp import DMP
+from torchpi2.learners.base import Exploration, Learner, MetricsSink, Objective, UpdateError
+
+BETAS = (0.9, 0.999)
+"""Adam's decay rates of the first and second moment estimates (Kingma & Ba's defaults)."""
+EPS = 1e-8
+"""Adam's ε, in the units of the gradient."""
+
+
+class Backprop(Learner):
+    """Adam on ∇_θ J(θ), computed by autograd through roll-out, kinematics and cost.
+
+    The R runs are independent: J is summed over runs before the backward pass, and Adam works
+    per element, so each run follows its own gradient.
+
+    Args:
+        dmp: the DMP set.
+        theta: initial parameters ``[d, p]`` or ``[R, d, p]``.
+        learning_rate: Adam's step α, in θ units: the largest a parameter moves in one update is
+            about α. Default 10 (30 on the arm in ``torchpi2/defaults.py``).
+        lr_decay: if set, α falls linearly to ``lr_min`` × α over this many updates and stays
+            there (Adam with a constant α keeps jittering by about α around the optimum).
+        lr_min: final fraction of α when decaying.
+        control_weight: control-cost weight r_d, a float or ``[d]``.
+        rollouts, noise_std, exploration, anneal_updates, reuse: accepted only at the values
+            meaning "no exploration" (1, None, ``"active"``, None, 0), so that a setting that
+            would do nothing is refused, not ignored.
+    """
+
+    name: ClassVar[str] = "backprop"
+    min_rollouts: ClassVar[int] = 1
+    supports_reuse: ClassVar[bool] = False
+    differentiates: ClassVar[bool] = True
+
+    def __init__(
+        self,
+        dmp: DMP,
+        theta: Tensor,
+        *,
+        learning_rate: float = 10.0,
+        lr_decay: int | None = None,
+        lr_min: float = 0.01,
+        control_weight: float | Tensor = 0.0,
+        rollouts: int = 1,
+        noise_std: float | None = None,
+        exploration: str = "active",
+        anneal_updates: int | None = None,
+        reuse: int = 0,
+    ) -> None:
+        unused = [
+            what
+            for what, bad in (
+                (f"rollouts={rollouts}", rollouts != 1),
+                (f"noise_std={noise_std}", noise_std is not None),
+                (f"exploration={exploration!r}", exploration != "active"),
+                (f"anneal_updates={anneal_updates}", anneal_updates is not None),
+                (f"reuse={reuse}", reuse != 0),
+            )
+            if bad
+        ]
+        if unused:
+            raise ValueError(f"backprop does not explore; it takes no {', '.join(unused)}")
+        if not (learning_rate > 0 and learning_rate < float("inf")):
+            raise ValueError(f"learning rate must be a positive number, got {learning_rate}")
+        if lr_decay is not None and lr_decay < 1:
+            raise ValueError(f"lr_decay must be at least 1, got {lr_decay}")
+        if not 0 < lr_min <= 1:
+            raise ValueError(f"lr_min must be in (0, 1], got {lr_min}")
+        super().__init__(dmp, theta, rollouts=1, noise_std=1.0, control_weight=control_weight)
+        self.learning_rate, self.lr_decay, self.lr_min = float(learning_rate), lr_decay, lr_min
+        self._moments = torch.zeros(2, *self.theta.shape, dtype=dmp.dtype, device=dmp.device)
+        """``[2, R, d, p]`` Adam's first and second moment estimates m, v."""
+
+    def current_lr(self) -> float:
+        """α of the next update (after the linear decay, if any)."""
+        if self.lr_decay is None:
+            return self.learning_rate
+        return self.learning_rate * max(self.lr_min, 1.0 - self.updates / self.lr_decay)
+
+    def gradient(self, objective: Objective) -> tuple[Tensor, Tensor]:
+        """Noiseless cost J ``[R]`` of the current θ and its exact gradient ``[R, d, p]``."""
+
+        def checked(params: Tensor) -> Tensor:
+            q = objective(params)
+            if not q.requires_grad:
+                raise UpdateError(
+                    "backprop: the objective's cost does not depend differentiably on theta "
+                    "(is the task differentiable?); theta left unchanged"
+                )
+            return q
+
+        theta = self.theta.detach().clone().requires_grad_(True)
+        with torch.enable_grad():
+            J = self.noiseless_cost(checked, theta)
+            (grad,) = torch.autograd.grad(J.sum(), theta)
+        return J.detach(), grad
+
+    def step(
+        self,
+        objective: Objective,
+        generator: torch.Generator,
+        logger: MetricsSink | None = None,
+    ) -> dict[str, Any]:
+        """One update: J and ∇J by autograd → Adam step → noiseless evaluation → log.
+
+        ``generator`` is not used (no exploration); it is accepted for the common interface.
+        Returns the metrics; ``"cost"`` is the noiseless cost per run ``[R]`` after the update.
+
+        Raises:
+            UpdateError: J or its gradient is not finite, or the objective is not
+                differentiable; θ and the optimiser state are unchanged.
+        """
+        del generator
+        if not getattr(objective, "differentiable", True):
+            name = getattr(objective, "name", type(objective).__name__)
+            raise UpdateError(f"backprop needs a differentiable task; {name!r} is not")
+        start = time.perf_counter()
+        J, grad = self.gradient(objective)
+        elapsed = max(time.perf_counter() - start, 1e-9)
+        bad = ~(torch.isfinite(J) & torch.isfinite(grad).flatten(1).all(1))
+        if bool(bad.any()):
+            run = int(bad.nonzero()[0])
+            raise UpdateError(
+                f"cost {float(J[run])} or its gradient of run {run} is not finite; "
+                "theta left unchanged"
+            )
+        beta1, beta2 = BETAS
+        t = self.updates + 1
+        m = beta1 * self._moments[0] + (1 - beta1) * grad
+        v = beta2 * self._moments[1] + (1 - beta2) * grad.square()
+        m_hat, v_hat = m / (1 - beta1**t), v / (1 - beta2**t)
+        lr = self.current_lr()
+        delta = -lr * m_hat / (v_hat.sqrt() + EPS)
+        self._moments = torch.stack([m, v])
+        self.theta = self.theta + delta
+        self.updates += 1
+        self.rollouts_done += 1
+        cost = self.evaluate(objective)
+        metrics: dict[str, Any] = {
+            "charts/rollout_cost_mean": float(J.mean()),
+            "charts/noiseless_cost": float(cost.mean()),
+            "learner/gradient_norm": float(grad.flatten(1).norm(dim=1).mean()),
+            "learner/update_norm": float(delta.flatten(1).norm(dim=1).mean()),
+            "learner/learning_rate": lr,
+            "time/rollouts_per_s": self.runs / elapsed,
+        }
+        if logger is not None:
+            logger.log_scalars(metrics, self.updates)
+        metrics["cost"] = cost
+        return metrics
+
+    def ask(self, generator: torch.Generator) -> Exploration:
+        raise NotImplementedError("backprop does not explore: call step(objective, ...)")
+
+    def _delta(
+        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+    ) -> tuple[Tensor, dict[str, float]]:
+        raise NotImplementedError("backprop needs the objective: call step(objective, ...)")
+
+    def evaluate(self, objective: Objective) -> Tensor:
+        with torch.no_grad():
+            return super().evaluate(objective)
+
+    def hparams(self) -> dict[str, float | int | str]:
+        return {
+            "learner": self.name,
+            "learning_rate": self.learning_rate,
+            "lr_decay": self.lr_decay or 0,
+            "lr_min": self.lr_min,
+            "optimizer": "adam",
+            "runs": self.runs,
+        }
+
+    def _extra_state(self) -> dict[str, Any]:
+        return {"adam_moments": self._moments.clone()}
+
+    def _load_extra_state(self, state: dict[str, Any]) -> None:
+        moments = torch.as_tensor(state["adam_moments"], dtype=self.theta.dtype)
+        if moments.shape != self._moments.shape:
+            raise ValueError(
+                f"checkpoint Adam moments are {list(moments.shape)}, "
+                f"learner has {list(self._moments.shape)}"
+            )
+        self._moments = moments.to(self.theta.device).clone()
