@@ -103,7 +103,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--learning-rate",
         type=positive_float,
-        help="step size of reinforce, gpomdp and enac; default: the tuned table",
+        help="step size of reinforce, gpomdp and enac, Adam's step (θ units) of backprop; "
+        "default: the tuned table",
     )
     p.add_argument(
         "--fisher",

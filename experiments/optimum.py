@@ -158,7 +158,7 @@ def main() -> None:
     parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS))
     parser.add_argument("--runs", type=int, default=10)
     parser.add_argument("--updates", type=int, default=2000, help="Adam updates")
-    parser.add_argument("--polish", type=int, default=3000, help="most L-BFGS iterations")
+    parser.add_argument("--polish", type=int, default=5000, help="most L-BFGS iterations")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=RESULTS / "optimum.md")
     args = parser.parse_args()

@@ -1,7 +1,7 @@
 """torchpi2: Policy Improvement with Path Integrals on batched DMP roll-outs."""
 
 from torchpi2.dmp import DMP, Rollout
-from torchpi2.learners import LEARNERS, PI2, Exploration, Learner, NonFiniteCostError
+from torchpi2.learners import LEARNERS, PI2, Backprop, Exploration, Learner, NonFiniteCostError
 from torchpi2.tasks import TASKS, Reach, Task, ViaPoint
 
 __version__ = "0.1.0"
@@ -11,6 +11,7 @@ __all__ = [
     "LEARNERS",
     "PI2",
     "TASKS",
+    "Backprop",
     "Exploration",
     "Learner",
     "NonFiniteCostError",
