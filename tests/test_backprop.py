@@ -140,7 +140,7 @@ def test_cli_backprop_on_the_dog_is_one_clear_line(tmp_path, train_cli) -> None:
     assert out.returncode == 1
     assert out.stderr.strip().splitlines() == [
         "error: learner 'backprop' needs a differentiable task; task 'dog' is not "
-        "(its cost comes from a physics simulation)"
+        "(its cost is not a torch function of θ)"
     ]
     out = train_cli(
         "--learner", "backprop", "--updates", "3", "--no-progress", "--logdir", str(tmp_path)

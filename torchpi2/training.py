@@ -211,7 +211,7 @@ def differentiable_defaults(config: TrainConfig, task_cls: type[Task]) -> TrainC
     if not task_cls.differentiable:
         raise TrainingError(
             f"learner {config.learner!r} needs a differentiable task; task {config.task!r} "
-            "is not (its cost comes from a physics simulation)"
+            "is not (its cost is not a torch function of θ)"
         )
     given = [
         flag
