@@ -10,8 +10,8 @@ from __future__ import annotations
 import pytest
 import torch
 
-from torchpi2.kinematics import KinematicChain, planar_positions
 from torchpi2.learners import Backprop, UpdateError
+from torchpi2.robots import KinematicChain, planar_positions
 from torchpi2.tasks import TASKS, Arm, Reach, ViaPoint
 from torchpi2.tasks.arm import arm_urdf_path
 from torchpi2.training import TrainConfig, TrainingError, build_learner, build_task, fill_defaults
