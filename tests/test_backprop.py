@@ -1,6 +1,6 @@
 """The backprop learner: exact gradients, differentiable kinematics, learning, checkpoints, errors.
 
-About 15 s. The learner's determinism and state_dict round trip on the via-point task, and its
+About 10-25 s. The learner's determinism and state_dict round trip on the via-point task, and its
 100× cut of the via-point cost within 100 updates, are also in test_learners.py (parametrised
 over every learner).
 """
