@@ -81,7 +81,8 @@ def score(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", choices=sorted(TASKS), default="viapoint")
-    parser.add_argument("--learners", nargs="+", choices=sorted(LEARNERS), default=sorted(LEARNERS))
+    exploring = sorted(name for name, cls in LEARNERS.items() if not cls.differentiates)
+    parser.add_argument("--learners", nargs="+", choices=exploring, default=exploring)
     parser.add_argument("--updates", type=int, default=300)
     parser.add_argument("--rollouts", type=int, default=15)
     parser.add_argument("--runs", type=int, default=5)
