@@ -75,8 +75,8 @@ def estimates(cls, task, theta, sigma: float, mode: str, rollouts: int, repeats:
             exploration=mode,
         )
         ask = learner.ask(gen)
-        step = learner.step_costs(ask.noise, task(ask.params))
-        g = learner.gradient(ask.noise, step)
+        immediate = learner.immediate_costs(ask.noise, task(ask.params))
+        g = learner.gradient(ask.noise, immediate)
         out.append(g / sigma**2 if cls is ENAC else g)  # F = I / σ² turns g_nat into ∇J
     return torch.cat(out)
 

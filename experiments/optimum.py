@@ -30,7 +30,7 @@ from pathlib import Path
 
 import torch
 
-from torchpi2.training import TrainConfig, build_learner, build_task, fill_defaults
+from torchpi2.jobs import TrainConfig, build
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -61,7 +61,7 @@ LEARNING_RATE = {"reach": 10.0, "viapoint": 10.0, "arm": 100.0}
 def optimise(name: str, runs: int, updates: int, polish: int, seed: int) -> dict:
     """Adam (``updates``) then L-BFGS (at most ``polish`` iterations) on ``name`` (task[:dof])."""
     task_name, _, dof = name.partition(":")
-    config = fill_defaults(
+    job = build(
         TrainConfig(
             task=task_name,
             learner="backprop",
@@ -69,16 +69,13 @@ def optimise(name: str, runs: int, updates: int, polish: int, seed: int) -> dict
             seed=seed,
             updates=updates,
             learning_rate=LEARNING_RATE[task_name],
-            progress=False,
-            task_options={"dof": int(dof)} if dof else {},
+            dof=int(dof) if dof else None,
             learner_options={"lr_decay": updates},
         )
     )
-    task = build_task(config)
-    gen = torch.Generator().manual_seed(seed)
-    learner = build_learner(config, task, gen)
+    task, learner = job.task, job.learner
     start = time.perf_counter()
-    adam = learner.learn(task, updates, gen)[-1]
+    adam = job.learn().costs[-1]
     theta = learner.theta.clone().requires_grad_(True)
     lbfgs = torch.optim.LBFGS(
         [theta],

@@ -9,8 +9,8 @@
    settings, seed 0): final noiseless cost (mean over runs) and wall time of the learning loop,
    and their ratios backprop / PI². The goal: cost ratio ≤ 0.9 in less wall time.
 2. The 50-DOF arm, R = 10 runs: one backprop update (forward + backward: the roll-out, FK at
-   300 ms and the cost, then autograd; and the whole ``step`` with the Adam step and the
-   noiseless evaluation) against one PI² update (``step``: K = 15 roll-outs per run), median of
+   300 ms and the cost, then autograd; and the whole ``update`` with the Adam step and the
+   noiseless evaluation) against one PI² update (``update``: K = 15 roll-outs per run), median of
    ``--repeats``.
 
 Both learners run in the same process on the same threads (``--threads``, default 1).
@@ -31,17 +31,13 @@ if str(REPO_ROOT) not in sys.path:  # run from a checkout without installing the
 
 import torch  # noqa: E402
 
-from torchpi2.training import TrainConfig, build_learner, build_task, fill_defaults  # noqa: E402
+from torchpi2.jobs import TrainConfig, build  # noqa: E402
 
 
-def build(learner: str, dof: int, runs: int, seed: int = 0) -> tuple:
+def arm_job(learner: str, dof: int, runs: int, seed: int = 0) -> tuple:
     """Task, learner and generator as ``train.py --task arm --dof {dof} --learner {learner}``."""
-    config = fill_defaults(
-        TrainConfig(task="arm", learner=learner, runs=runs, seed=seed, task_options={"dof": dof})
-    )
-    task = build_task(config)
-    gen = torch.Generator().manual_seed(seed)
-    return task, build_learner(config, task, gen), gen
+    job = build(TrainConfig(task="arm", learner=learner, runs=runs, seed=seed, dof=dof))
+    return job.task, job.learner, job.generator
 
 
 def median_ms(fn: Callable[[], object], repeats: int) -> float:
@@ -56,9 +52,9 @@ def median_ms(fn: Callable[[], object], repeats: int) -> float:
 def learning(dof: int, runs: int, updates: int) -> None:
     results = {}
     for name in ("pi2", "backprop"):
-        task, learner, gen = build(name, dof, runs)
+        task, learner, gen = arm_job(name, dof, runs)
         start = time.perf_counter()
-        costs = learner.learn(task, updates, gen)
+        costs = learner.learn(task, updates, gen).costs
         seconds = time.perf_counter() - start
         results[name] = (float(costs[-1].mean()), float(costs[-1].std()), seconds)
         print(
@@ -76,14 +72,14 @@ def learning(dof: int, runs: int, updates: int) -> None:
 
 
 def one_update(dof: int, runs: int, repeats: int) -> None:
-    task, pi2, gen_pi2 = build("pi2", dof, runs)
-    _, backprop, gen_bp = build("backprop", dof, runs)
+    task, pi2, gen_pi2 = arm_job("pi2", dof, runs)
+    _, backprop, gen_bp = arm_job("backprop", dof, runs)
     for _ in range(3):  # warm-up
-        pi2.step(task, gen_pi2)
-        backprop.step(task, gen_bp)
-    pi2_ms = median_ms(lambda: pi2.step(task, gen_pi2), repeats)
+        pi2.update(task, gen_pi2)
+        backprop.update(task, gen_bp)
+    pi2_ms = median_ms(lambda: pi2.update(task, gen_pi2), repeats)
     grad_ms = median_ms(lambda: backprop.gradient(task), repeats)
-    step_ms = median_ms(lambda: backprop.step(task, gen_bp), repeats)
+    step_ms = median_ms(lambda: backprop.update(task, gen_bp), repeats)
     print(
         f"{dof}-DOF arm, R = {runs} runs, median of {repeats}: PI² update (K = {pi2.rollouts}) "
         f"{pi2_ms:.2f} ms; backprop forward + backward {grad_ms:.2f} ms "

@@ -10,11 +10,11 @@ from __future__ import annotations
 import pytest
 import torch
 
+from torchpi2.jobs import TrainConfig, TrainingError, build, fill_defaults
 from torchpi2.learners import Backprop, UpdateError
 from torchpi2.robots import KinematicChain, planar_positions
 from torchpi2.tasks import TASKS, Arm, Reach, ViaPoint
 from torchpi2.tasks.arm import arm_urdf_path
-from torchpi2.training import TrainConfig, TrainingError, build_learner, build_task, fill_defaults
 
 F64 = torch.float64
 
@@ -82,7 +82,7 @@ def test_learns_the_viapoint_to_a_threshold() -> None:
     # Measured: 1.85e7 → below 1 (every run) within 100 updates with the default α = 10.
     task = ViaPoint()
     learner, gen = backprop_for(task)
-    costs = learner.learn(task, 100, gen)
+    costs = learner.learn(task, 100, gen).costs
     assert bool((costs[-1] < 10.0).all()), costs[-1]
     y = task.rollout(learner.theta[:, None, None]).position[:, 0, task.via_index, 0]
     assert bool(((y - task.via).abs() < 1e-3).all())
@@ -91,16 +91,27 @@ def test_learns_the_viapoint_to_a_threshold() -> None:
 def test_learns_the_10_dof_arm_below_pi2s_final_cost() -> None:
     # PI² reaches 2515 ± 152 after 1000 updates (README); backprop with the tuned α = 30 gets
     # below 2400 within 300 updates (measured 2.09e3 for every run, seed 0).
-    config = fill_defaults(
-        TrainConfig(task="arm", learner="backprop", runs=3, task_options={"dof": 10})
-    )
-    task = build_task(config)
-    gen = torch.Generator().manual_seed(0)
-    learner = build_learner(config, task, gen)
-    assert learner.learning_rate == 30.0 and learner.rollouts == 1
-    costs = learner.learn(task, 300, gen)
+    job = build(TrainConfig(task="arm", learner="backprop", runs=3, dof=10))
+    assert job.learner.learning_rate == 30.0 and job.learner.rollouts == 1
+    costs = job.learn(300).costs
     assert bool((costs[-1] < 2400).all()), costs[-1]
-    assert learner.rollouts_done == 300
+    assert job.learner.total_rollouts == 300
+
+
+def test_runs_in_a_batch_are_independent_searches() -> None:
+    # Changing run 1's cost changes run 1's update and nothing else, bit for bit.
+    task = ViaPoint()
+    a, gen = backprop_for(task)
+    b, _ = backprop_for(task)
+    scale = torch.tensor([1.0, 3.0, 1.0], dtype=F64)[:, None, None]
+
+    def changed(params: torch.Tensor) -> torch.Tensor:
+        return task(params) * scale
+
+    a.update(task, gen)
+    b.update(changed, gen)
+    assert torch.equal(a.theta[[0, 2]], b.theta[[0, 2]])
+    assert not torch.equal(a.theta[1], b.theta[1])
 
 
 def test_resume_is_bit_identical_including_adam_state(tmp_path) -> None:
@@ -112,7 +123,7 @@ def test_resume_is_bit_identical_including_adam_state(tmp_path) -> None:
     train(TrainConfig(**common, updates=8, logdir=str(tmp_path / "b"), save=ck))
     resumed = train(TrainConfig(updates=20, resume=ck, save=ck, progress=False))
     assert resumed["costs_per_run"] == full["costs_per_run"]
-    assert resumed["rollouts"] == full["rollouts"] == list(range(21))
+    assert resumed["total_rollouts"] == full["total_rollouts"] == list(range(21))
     state = torch.load(ck, weights_only=False)["learner"]
     assert state["adam_moments"].shape == (2, 2, 1, 10) and state["updates"] == 20
 
@@ -121,8 +132,10 @@ def test_no_exploration_options_and_no_nondifferentiable_task() -> None:
     task = ViaPoint()
     with pytest.raises(ValueError, match="backprop does not explore; it takes no noise_std=5"):
         Backprop(task.dmp, task.initial_theta(), noise_std=5.0)
-    with pytest.raises(TrainingError, match="does not explore; it takes no --rollouts, --noise"):
-        fill_defaults(TrainConfig(learner="backprop", rollouts=15, noise=3.0))
+    with pytest.raises(
+        TrainingError, match="does not explore; it takes no --rollouts, --noise-std"
+    ):
+        fill_defaults(TrainConfig(learner="backprop", rollouts=15, noise_std=3.0))
     assert TASKS["dog"].differentiable is False
     assert all(TASKS[name].differentiable for name in ("reach", "viapoint", "arm"))
     learner = Backprop(task.dmp, task.initial_theta())
@@ -131,7 +144,7 @@ def test_no_exploration_options_and_no_nondifferentiable_task() -> None:
         return task(params.detach())
 
     with pytest.raises(UpdateError, match="does not depend differentiably on theta"):
-        learner.step(detached, torch.Generator())
+        learner.update(detached, torch.Generator())
     assert learner.updates == 0
 
 

@@ -1,7 +1,14 @@
 """Learners: PI² and the paper's comparison algorithms, on one ask/tell base class."""
 
 from torchpi2.learners.backprop import Backprop
-from torchpi2.learners.base import Exploration, Learner, NonFiniteCostError, UpdateError
+from torchpi2.learners.base import (
+    Callback,
+    Exploration,
+    History,
+    Learner,
+    NonFiniteCostError,
+    UpdateError,
+)
 from torchpi2.learners.enac import ENAC
 from torchpi2.learners.gpomdp import GPOMDP
 from torchpi2.learners.gradient import GradientLearner
@@ -20,8 +27,10 @@ __all__ = [
     "LEARNERS",
     "PI2",
     "Backprop",
+    "Callback",
     "Exploration",
     "GradientLearner",
+    "History",
     "Learner",
     "NonFiniteCostError",
     "PoWER",

@@ -10,7 +10,7 @@ curves show,
 with ``torch.autograd`` through ``DMP.rollout``, the kinematics and the task cost, and takes one
 Adam step per update. It does no exploration. A roll-out here is the one noiseless roll-out of θ
 that is differentiated; like every learner's noiseless evaluation after the update, that one is
-not counted, so ``rollouts_done`` grows by 1 per update.
+not counted, so ``total_rollouts`` grows by 1 per update.
 """
 
 from __future__ import annotations
@@ -46,8 +46,8 @@ class Backprop(Learner):
         lr_min: final fraction of α when decaying.
         control_weight: control-cost weight r_d, a float or ``[d]``.
         rollouts, noise_std, exploration, anneal_updates, reuse: accepted only at the values
-            meaning "no exploration" (1, None, ``"active"``, None, 0), so that a setting that
-            would do nothing is refused, not ignored.
+            meaning "no exploration" (None or 1, None, ``"active"``, None, None or 0), so that a
+            setting that would do nothing is refused, not ignored.
     """
 
     name: ClassVar[str] = "backprop"
@@ -64,20 +64,20 @@ class Backprop(Learner):
         lr_decay: int | None = None,
         lr_min: float = 0.01,
         control_weight: float | Tensor = 0.0,
-        rollouts: int = 1,
+        rollouts: int | None = None,
         noise_std: float | None = None,
         exploration: str = "active",
         anneal_updates: int | None = None,
-        reuse: int = 0,
+        reuse: int | None = None,
     ) -> None:
         unused = [
             what
             for what, bad in (
-                (f"rollouts={rollouts}", rollouts != 1),
+                (f"rollouts={rollouts}", rollouts not in (None, 1)),
                 (f"noise_std={noise_std}", noise_std is not None),
                 (f"exploration={exploration!r}", exploration != "active"),
                 (f"anneal_updates={anneal_updates}", anneal_updates is not None),
-                (f"reuse={reuse}", reuse != 0),
+                (f"reuse={reuse}", reuse not in (None, 0)),
             )
             if bad
         ]
@@ -118,7 +118,7 @@ class Backprop(Learner):
             (grad,) = torch.autograd.grad(J.sum(), theta)
         return J.detach(), grad
 
-    def step(
+    def update(
         self,
         objective: Objective,
         generator: torch.Generator,
@@ -157,7 +157,7 @@ class Backprop(Learner):
         self._moments = torch.stack([m, v])
         self.theta = self.theta + delta
         self.updates += 1
-        self.rollouts_done += 1
+        self.total_rollouts += 1
         cost = self.evaluate(objective)
         metrics: dict[str, Any] = {
             "charts/rollout_cost_mean": float(J.mean()),
@@ -173,12 +173,12 @@ class Backprop(Learner):
         return metrics
 
     def ask(self, generator: torch.Generator) -> Exploration:
-        raise NotImplementedError("backprop does not explore: call step(objective, ...)")
+        raise NotImplementedError("backprop does not explore: call update(objective, ...)")
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+        self, noise: Tensor, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
-        raise NotImplementedError("backprop needs the objective: call step(objective, ...)")
+        raise NotImplementedError("backprop needs the objective: call update(objective, ...)")
 
     def evaluate(self, objective: Objective) -> Tensor:
         with torch.no_grad():
