@@ -37,8 +37,8 @@ TUNED: dict[tuple[str, str], dict[str, Any]] = {
     ("enac", "arm:10"): {"noise_std": 2.0, "learning_rate": 0.01},
     ("enac", "arm:50"): {"noise_std": 5.0, "learning_rate": 0.01},
     ("power", "viapoint"): {"noise_std": 20.0, "reuse": 5, "task": {"reward_temperature": 100.0}},
-    # backprop: Adam's step α in θ units, from a probe of α ∈ {1, 3, 10, 30, 100} (10 runs,
-    # seed 0); the other tasks use its default α = 10 (no exploration, so no noise).
+    # backprop: Adam's step α in θ units, from a short probe of α between 1 and 100 (10 runs,
+    # seed 0; README); the other tasks use its default α = 10 (no exploration, so no noise).
     ("backprop", "arm"): {"learning_rate": 30.0},
 }
 """(learner, task) → {"noise_std": σ, "learning_rate": α, "reuse": k, "task": {task options}};
