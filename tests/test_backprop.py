@@ -79,7 +79,7 @@ def test_arm_cost_gradient_reaches_every_joint_in_both_dtypes(dtype: torch.dtype
 
 
 def test_learns_the_viapoint_to_a_threshold() -> None:
-    # Measured: 1.85e7 → below 1 (every run) within 100 updates with the default α = 10.
+    # Measured: 1.85e7 → 0.18-0.28 (3 runs, seed 0) within 100 updates with the default α = 10.
     task = ViaPoint()
     learner, gen = backprop_for(task)
     costs = learner.learn(task, 100, gen).costs
