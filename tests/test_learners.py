@@ -171,9 +171,10 @@ def test_every_learner_is_deterministic_and_round_trips_its_state(name):
     assert a.updates == c.updates == 5
 
 
-@pytest.mark.parametrize("name", sorted(LEARNERS))
+@pytest.mark.parametrize("name", sorted(n for n, c in LEARNERS.items() if not c.differentiates))
 def test_runs_in_a_batch_are_independent_searches(name):
-    # Changing run 1's costs changes run 1's update and nothing else, bit for bit.
+    # Changing run 1's costs changes run 1's update and nothing else, bit for bit (backprop has
+    # no ask/tell: its version is in test_backprop.py).
     a, task, gen = make(name, "viapoint", seed=3)
     b, _, _ = make(name, "viapoint", seed=3)
     exploration = a.ask(gen)

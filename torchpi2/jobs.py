@@ -111,7 +111,8 @@ class TrainConfig:
     )
     learning_rate: float | None = option(
         None,
-        f"step size of the gradient learners (reinforce, gpomdp, enac); {TUNED_DEFAULT}",
+        "step size of the gradient learners (reinforce, gpomdp, enac), Adam's step in θ units "
+        f"of backprop; {TUNED_DEFAULT}",
         check=POSITIVE,
         metavar="ALPHA",
     )
@@ -226,8 +227,10 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
     task_cls, learner_cls = TASKS[config.task], LEARNERS[config.learner]
     table = tuned(config.learner, config.task, config.dof or config.task_options.get("dof"))
     gradient = issubclass(learner_cls, GradientLearner)
-    if config.learning_rate is not None and not gradient:
+    if config.learning_rate is not None and "learning_rate" not in accepted_options(learner_cls):
         raise TrainingError(f"learner {config.learner!r} has no learning rate")
+    if learner_cls.differentiates:
+        return differentiable_defaults(config, table)
     default_reuse = task_cls.default_reuse if learner_cls.supports_reuse else 0
     filled = dataclasses.replace(
         config,
@@ -248,6 +251,41 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
             f"pass --learning-rate (experiments/tune.py finds one)"
         )
     return filled
+
+
+def differentiable_defaults(config: TrainConfig, table: dict[str, Any]) -> TrainConfig:
+    """:func:`fill_defaults` for a learner that differentiates the cost (``backprop``): the task
+    must be differentiable, and the exploration flags, which it would ignore, are refused (the
+    roll-outs, noise std and reuse stay ``None``)."""
+    task_cls = TASKS[config.task]
+    if not task_cls.differentiable:
+        raise TrainingError(
+            f"learner {config.learner!r} needs a differentiable task; task {config.task!r} "
+            "is not (its cost is not a torch function of θ)"
+        )
+    given = [
+        flag(name)
+        for name, bad in (
+            ("rollouts", config.rollouts is not None),
+            ("noise_std", config.noise_std is not None),
+            ("reuse", config.reuse not in (None, 0)),
+            ("anneal", config.anneal),
+            ("exploration", config.exploration != "active"),
+        )
+        if bad
+    ]
+    if given:
+        raise TrainingError(
+            f"learner {config.learner!r} does not explore; it takes no {', '.join(given)}"
+        )
+    return dataclasses.replace(
+        config,
+        updates=task_cls.default_updates if config.updates is None else config.updates,
+        learning_rate=table.get("learning_rate")
+        if config.learning_rate is None
+        else config.learning_rate,
+        task_options={**table.get("task", {}), **config.task_options},
+    )
 
 
 def target_options(config: TrainConfig, target: str) -> dict[str, Any]:
@@ -371,7 +409,7 @@ def build(config: TrainConfig, task: Task | None = None) -> Job:
     task_options = target_options(config, "task")
     check_options(f"task {config.task!r}", task_cls, task_options)
     learner_options = target_options(config, "learner")
-    if issubclass(learner_cls, GradientLearner):
+    if config.learning_rate is not None:
         learner_options["learning_rate"] = config.learning_rate
     if learner_cls.uses_log_reward:
         learner_options["log_reward"] = None  # the task's, below
