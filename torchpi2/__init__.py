@@ -11,6 +11,7 @@ from torchpi2.jobs import Job, TrainConfig, build
 from torchpi2.learners import (
     LEARNERS,
     PI2,
+    Backprop,
     Callback,
     Exploration,
     History,
@@ -26,6 +27,7 @@ __all__ = [
     "LEARNERS",
     "PI2",
     "TASKS",
+    "Backprop",
     "Callback",
     "Exploration",
     "History",

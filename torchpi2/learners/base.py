@@ -162,8 +162,9 @@ class Learner(ABC):
         noise_std: exploration standard deviation in θ units, a float or ``[d]``.
         control_weight: control-cost weight r_d, a float or ``[d]`` (see module docstring).
         exploration: ``"active"`` (noise on the most active basis function) or ``"constant"``.
-        anneal_updates: if set, the noise std falls linearly to ``anneal_min`` times its initial
-            value over this many updates and stays there.
+        anneal_updates: if set (U), the noise std of update u (0, 1, ...) is
+            σ · max(anneal_min, (U - u) / U), the authors' schedule: it reaches ``anneal_min``
+            at u = (1 - anneal_min) U and stays there. Checkpointed, so a resume continues it.
         anneal_min: final fraction of the noise std when annealing.
         reuse: keep the best ``reuse`` roll-outs of the previous update (Section 5.4), so after the
             first update only ``rollouts - reuse`` new roll-outs are run per update.
@@ -174,6 +175,8 @@ class Learner(ABC):
     supports_reuse: ClassVar[bool] = True
     uses_log_reward: ClassVar[bool] = False
     """True for learners that need the task's probability-like reward (``log_reward=``)."""
+    differentiates: ClassVar[bool] = False
+    """True for learners that differentiate the objective (they need a differentiable task)."""
 
     def __init__(
         self,
@@ -333,8 +336,12 @@ class Learner(ABC):
 
     def evaluate(self, objective: Objective) -> Tensor:
         """``[R]`` total cost J of the noiseless roll-out of the current θ."""
-        q = objective(self.theta[:, None, None])  # [R, 1, T]
-        control = control_cost(self.theta, self.control_weight) * self.dmp.n_steps
+        return self.noiseless_cost(objective, self.theta)
+
+    def noiseless_cost(self, objective: Objective, theta: Tensor) -> Tensor:
+        """``[R]`` total cost J(θ) = Σ_t q_t + T · ½ Σ_d r_d θ_dᵀθ_d of θ ``[R, d, p]``."""
+        q = objective(theta[:, None, None])  # [R, 1, T]
+        control = control_cost(theta, self.control_weight) * self.dmp.n_steps
         return q.sum(-1)[:, 0] + control
 
     # --------------------------------------------------------------- the loop
@@ -445,6 +452,7 @@ class Learner(ABC):
             "theta": self.theta.clone(),
             "updates": self.updates,
             "total_rollouts": self.total_rollouts,
+            "anneal_updates": self.anneal_updates,
             "kept": None if self._kept is None else tuple(t.clone() for t in self._kept),
         }
         state.update(self._extra_state())
@@ -462,6 +470,7 @@ class Learner(ABC):
         kept = state.get("kept")
         self.theta = theta.clone()
         self.updates, self.total_rollouts = int(state["updates"]), int(state["total_rollouts"])
+        self.anneal_updates = state.get("anneal_updates", self.anneal_updates)
         self._kept = None if kept is None else tuple(t.to(self.theta.device) for t in kept)
         self._load_extra_state(state)
 
