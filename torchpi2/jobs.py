@@ -352,7 +352,7 @@ def available_memory(device: torch.device) -> int | None:
 def update_bytes(config: TrainConfig, task: Task) -> int:
     """Estimated memory of one update of ``config`` on ``task`` in bytes."""
     dmp = task.dmp
-    values = config.runs * config.rollouts * dmp.n_steps * dmp.dof * dmp.n_basis
+    values = config.runs * (config.rollouts or 1) * dmp.n_steps * dmp.dof * dmp.n_basis
     return values * torch.finfo(dmp.dtype).bits // 8 * WORKING_COPIES
 
 
@@ -362,7 +362,7 @@ def check_memory(config: TrainConfig, task: Task) -> None:
     if free is not None and need > free:
         gib = 2.0**30
         raise TrainingError(
-            f"--runs {config.runs} × --rollouts {config.rollouts}: one update needs about "
+            f"--runs {config.runs} × --rollouts {config.rollouts or 1}: one update needs about "
             f"{need / gib:.1f} GiB, more than the {free / gib:.1f} GiB free on "
             f"{task.dmp.device}; use fewer runs or roll-outs"
         )
