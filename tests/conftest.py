@@ -40,7 +40,7 @@ def pi2_for(task, runs: int = 5, seed: int = 0):
         theta,
         rollouts=task.default_rollouts,
         reuse=task.default_reuse,
-        noise_std=task.default_noise,
+        noise_std=task.noise_std(task.default_noise),
         control_weight=task.control_weight,
     )
     return learner, gen

@@ -144,7 +144,7 @@ def build_learner(config: TrainConfig, task: Task, generator: torch.Generator) -
             task.dmp,
             theta + config.init_std * perturbation,
             rollouts=config.rollouts,
-            noise_std=config.noise,
+            noise_std=task.noise_std(config.noise),
             control_weight=task.control_weight,
             exploration=config.exploration,
             anneal_updates=config.updates if config.anneal else None,

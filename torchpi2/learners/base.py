@@ -104,7 +104,9 @@ class Learner(ABC):
         dmp: the DMP set (its basis functions and time steps).
         theta: initial parameters ``[d, p]`` or ``[R, d, p]`` (R runs).
         rollouts: roll-outs per update ``K``.
-        noise_std: exploration standard deviation in θ units, a float or ``[d]``.
+        noise_std: exploration standard deviation in θ units, a float, ``[d]``, or ``[T, d]``
+            per time step and DOF (``>= 0``, e.g. a task's :meth:`~torchpi2.tasks.Task.noise_std`
+            that explores only part of the movement).
         control_weight: control-cost weight r_d, a float or ``[d]`` (see module docstring).
         exploration: ``"active"`` (noise on the most active basis function) or ``"constant"``.
         anneal_updates: if set, the noise std falls linearly to ``anneal_min`` times its initial
@@ -142,9 +144,20 @@ class Learner(ABC):
                 f"theta must be [d={dmp.dof}, p={dmp.n_basis}] or [R, d, p], "
                 f"got {tuple(theta.shape)}"
             )
-        std = torch.as_tensor(noise_std, **kw).expand(dmp.dof).clone()
-        if not bool(torch.isfinite(std).all()) or bool((std <= 0).any()):
-            raise ValueError(f"noise std must be positive and finite, got {noise_std}")
+        std = torch.as_tensor(noise_std, **kw)
+        if std.dim() == 2:
+            if std.shape != (dmp.n_steps, dmp.dof):
+                raise ValueError(
+                    f"a per-step noise std must be [T={dmp.n_steps}, d={dmp.dof}], "
+                    f"got {list(std.shape)}"
+                )
+            if not bool(torch.isfinite(std).all()) or bool((std < 0).any()) or not std.any():
+                raise ValueError("per-step noise std must be finite, >= 0 and not all zero")
+            std = std.clone()
+        else:
+            std = std.expand(dmp.dof).clone()
+            if not bool(torch.isfinite(std).all()) or bool((std <= 0).any()):
+                raise ValueError(f"noise std must be positive and finite, got {noise_std}")
         needed, why = self.required_rollouts(dmp)
         if rollouts < needed:
             raise ValueError(
@@ -187,7 +200,7 @@ class Learner(ABC):
         return self.theta.shape[0]
 
     def current_std(self) -> Tensor:
-        """``[d]`` exploration std of the next update (after annealing)."""
+        """``[d]`` (or ``[T, d]``) exploration std of the next update (after annealing)."""
         if self.anneal_updates is None:
             return self.noise_std
         frac = max(self.anneal_min, 1.0 - self.updates / self.anneal_updates)
@@ -298,9 +311,14 @@ class Learner(ABC):
 
         Each held draw ε ~ N(0, σ²) contributes ε / σ² once, at the step where it is drawn, so
         the sum over time is the score of the whole roll-out. Valid for freshly drawn noise only
-        (not for re-expressed, reused roll-outs).
+        (not for re-expressed, reused roll-outs). With a per-step std ``[T, d]``, σ is the std at
+        that step, and a draw that starts where σ = 0 contributes nothing.
         """
-        std = self.current_std()[:, None]  # [d, 1]
+        std = self.current_std()
+        if std.dim() == 2:  # [T, d]: per time step
+            inv = torch.where(std > 0, std.square().reciprocal(), torch.zeros_like(std))
+            return noise * (self.sampler.draw_steps[:, None] * inv)[:, :, None]
+        std = std[:, None]  # [d, 1]
         return noise * self.sampler.draw_steps[:, None, None] / std.square()
 
     def evaluate(self, objective: Objective) -> Tensor:

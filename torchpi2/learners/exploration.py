@@ -50,7 +50,8 @@ class NoiseSampler:
 
         Args:
             batch: leading shape, e.g. ``(R, K)`` for R runs of K roll-outs.
-            std: ``[d]`` (or broadcastable) standard deviation per DOF, in θ units.
+            std: ``[d]`` (or broadcastable) standard deviation per DOF, in θ units, or ``[T, d]``
+                per time step and DOF (a held draw is scaled by the std of each step).
             generator: source of randomness (on the DMP's device).
 
         Returns:
@@ -63,5 +64,7 @@ class NoiseSampler:
             dtype=self.dtype,
             device=self.device,
         )
+        if std.dim() == 2:  # [T, d]
+            return draws[..., self.segment, :, :] * (std[:, :, None] * self.mask[:, None, :])
         draws = draws * std.reshape(-1, 1)
         return draws[..., self.segment, :, :] * self.mask[:, None, :]

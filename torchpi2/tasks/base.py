@@ -71,6 +71,11 @@ class Task(ABC):
     def __call__(self, params: Tensor) -> Tensor:
         return self.cost(self.rollout(params))
 
+    def noise_std(self, noise: float) -> float | Tensor:
+        """The learners' exploration std for a ``--noise`` of ``noise``: the number itself, or,
+        for a task that explores only where it matters, ``[T, d]`` per time step and DOF."""
+        return noise
+
     def describe(self) -> dict[str, float | int | str]:
         """The task's parameters, for logging."""
         return {

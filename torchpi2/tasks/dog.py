@@ -96,6 +96,11 @@ GOAL = 0.6
 ROLL_THRESHOLD, YAW_THRESHOLD, ANGLE_WEIGHT = 0.3, 0.1, 100.0
 TERMINAL_WEIGHT = 50000.0
 A1, A2 = 1e-6, 1e-8
+EXPLORED_WINDOW = (0.3, 0.8)
+"""Time window [s] in which θ is explored (:meth:`Dog.noise_std`): from the crouch through push,
+flight and landing; the measurements that chose it: ``experiments/results/dog/candidates.md``."""
+EXPLORED_JOINTS = ("hip_flex", "knee")
+"""Joints explored (:meth:`Dog.noise_std`); the abduction joints keep the seed's θ (zero)."""
 CAMERA = {"lookat": (0.03, 0.0, 0.05), "distance": 0.7, "azimuth": 90.0, "elevation": -5.0}
 """MuJoCo camera of :meth:`Dog.frames`: from the robot's right side, level with the gap."""
 
@@ -110,12 +115,15 @@ def ease(keyframes: Keyframes, times: Tensor) -> Tensor:
     return kp[j] + s * (kp[j + 1] - kp[j])
 
 
-def seed_foot_targets(times: Tensor) -> Tensor:
-    """Foot positions ``[T, 4, 3]`` in the torso frame of the seed movement (:data:`LEG_NAMES`)."""
+def seed_foot_targets(
+    times: Tensor, front: Keyframes = FRONT_KEYFRAMES, hind: Keyframes = HIND_KEYFRAMES
+) -> Tensor:
+    """Foot positions ``[T, 4, 3]`` in the torso frame of the seed movement (:data:`LEG_NAMES`)
+    planned by the ``front`` and ``hind`` keyframes."""
     feet = []
     for leg in qd.LEG_NAMES:
         sx, sy = qd.leg_signs(leg)
-        xz = ease(FRONT_KEYFRAMES if sx > 0 else HIND_KEYFRAMES, times)
+        xz = ease(front if sx > 0 else hind, times)
         r = torch.linalg.vector_norm(xz, dim=-1, keepdim=True)
         xz = xz * (REACH / r).clamp(max=1.0)
         y = torch.full_like(xz[:, :1], sy * (qd.HIP_Y + qd.HIP_LINK_Y))
@@ -157,25 +165,37 @@ def seed_dmp(joint_goal: Tensor, duration: float, dt: float, n_basis: int, **kw)
     )
 
 
-def seed_behaviour(duration: float = 1.0, dt: float = 0.01, n_basis: int = 50) -> Seed:
+def seed_behaviour(
+    duration: float = 1.0,
+    dt: float = 0.01,
+    n_basis: int = 50,
+    front: Keyframes = FRONT_KEYFRAMES,
+    hind: Keyframes = HIND_KEYFRAMES,
+) -> Seed:
     """Seed jump: keyframed feet → IK on the four-foot chain → DMP fit (cached per process).
 
     IK starts every time step from the stand pose (a local solution with the knees bent
     backwards). Velocities for the fit are central differences of the IK angles, from the stand
-    pose at t = 0.
+    pose at t = 0. ``front``, ``hind``: the keyframes (default: the task's seed).
     """
-    return _seed_behaviour(float(duration), float(dt), int(n_basis))
+    keys = (
+        tuple((float(t), (float(x), float(z))) for t, (x, z) in front),
+        tuple((float(t), (float(x), float(z))) for t, (x, z) in hind),
+    )
+    return _seed_behaviour(float(duration), float(dt), int(n_basis), *keys)
 
 
 @functools.lru_cache(maxsize=8)
-def _seed_behaviour(duration: float, dt: float, n_basis: int) -> Seed:
+def _seed_behaviour(
+    duration: float, dt: float, n_basis: int, front: Keyframes, hind: Keyframes
+) -> Seed:
     from torchpi2 import physics
     from torchpi2.kinematics import KinematicChain, inverse_kinematics
 
     chain = KinematicChain(physics.URDF_PATH, qd.FOOT_LINKS, dtype=torch.float64)
     steps = round(duration / dt)
     all_times = torch.arange(steps + 1, dtype=torch.float64) * dt  # 0, dt, ..., T dt
-    targets = seed_foot_targets(all_times)
+    targets = seed_foot_targets(all_times, front, hind)
     stand = torch.tensor(qd.STAND_POSE, dtype=torch.float64)
     q, err = inverse_kinematics(
         chain, targets, stand.expand(steps + 1, -1), tol=1e-7, return_error=True
@@ -237,7 +257,7 @@ class Dog(Task):
     """
 
     name: ClassVar[str] = "dog"
-    default_noise: ClassVar[float] = 75.0  # the sweep in experiments/results/dog/sweep.md
+    default_noise: ClassVar[float] = 300.0  # experiments/results/dog/candidates.md
     default_updates: ClassVar[int] = 19  # 10 + 18 × 5 = 100 roll-outs
     default_rollouts: ClassVar[int] = 10
     default_reuse: ClassVar[int] = 5
@@ -287,6 +307,20 @@ class Dog(Task):
     def initial_theta(self) -> Tensor:
         """``[12, p]`` the DMP fit of the seed jump."""
         return self.seed.theta.to(self.dmp.device, self.dmp.dtype, copy=True)
+
+    def noise_std(self, noise: float) -> Tensor:
+        """``[T, 12]`` exploration std: ``noise`` on :data:`EXPLORED_JOINTS` during
+        :data:`EXPLORED_WINDOW`, zero elsewhere.
+
+        Noise before the crouch is integrated by the DMPs into every later step and tips the
+        robot over long before it moves the push; noise on the abduction joints only rolls it.
+        """
+        start, end = EXPLORED_WINDOW
+        kw = {"dtype": self.dmp.dtype, "device": self.dmp.device}
+        times = self.dmp.times.to(**kw)
+        steps = ((times >= start - 1e-9) & (times < end - 1e-9)).to(**kw)
+        joints = torch.tensor([name.endswith(EXPLORED_JOINTS) for name in qd.JOINT_NAMES], **kw)
+        return noise * steps[:, None] * joints
 
     def close(self) -> None:
         """Stop MuJoCo's roll-out threads (the task cannot simulate afterwards)."""
