@@ -12,6 +12,8 @@ once as one batch. Writes to ``--out`` (``experiments/results/dog/``):
 - ``frames.png``: the seed jump (top) and a learned one (bottom, the run with the median final
   distance) as image sequences (Figure 5), rendered by MuJoCo (``MUJOCO_GL=egl``) or, where
   OpenGL is missing, drawn from the kinematics;
+- ``side_by_side.png``: the same frames, seed left and learned right; ``jump.gif``: both jumps
+  as a short animation (40 ms steps);
 - ``jumps.png``: nose x and torso height against time and the final poses, before and after;
 - ``results.md`` / ``results.json``: the numbers, with the paper's claims beside;
 - TensorBoard logs (scalars against trials, the figures, the frame images, the table) under
@@ -43,6 +45,8 @@ from torchpi2.training import TrainConfig, build_learner, fill_defaults
 
 FRAME_TIMES = (0.3, 0.45, 0.55, 0.65, 0.8, 2.0)
 """Times [s] of the frames of Figure 5: crouch, push, flight, tuck, landing, at rest."""
+GIF_TIMES = (*(round(0.04 * i, 2) for i in range(1, 38)), 2.0)
+"""Times [s] of the GIF frames: every 40 ms through the movement and the hold's start, then rest."""
 PAPER_CONVERGENCE = "converged after about 30 trials (5 updates)"
 PAPER_PROGRESS = "about 15 cm more forward progress"
 PAPER_ACROSS = "yes: the entire body comes to rest across"
@@ -142,6 +146,25 @@ def render(task: Dog, rollouts: dict) -> tuple[dict[str, np.ndarray], str]:
     raise AssertionError("unreachable: the drawn renderer needs no OpenGL")
 
 
+def write_side_by_side(task: Dog, rollouts: dict, renderer: str, out: Path) -> None:
+    """``side_by_side.png`` (seed left, learned right, one row per :data:`FRAME_TIMES`) and
+    ``jump.gif`` (the same pair at :data:`GIF_TIMES`, 80 ms per frame)."""
+    from PIL import Image
+
+    def pairs(times: tuple[float, ...], height: int, width: int) -> np.ndarray:
+        seed, learned = (task.frames(r, times, height, width, renderer) for r in rollouts.values())
+        gap = np.full((*seed.shape[:2], 4, 3), 255, dtype=np.uint8)
+        return np.concatenate([seed, gap, learned], axis=2)  # [N, H, 2 W + 4, 3]
+
+    rows = pairs(FRAME_TIMES, 150, 200)
+    Image.fromarray(np.concatenate(list(rows), axis=0)).save(out / "side_by_side.png")
+    frames = [Image.fromarray(f).quantize(64) for f in pairs(GIF_TIMES, 120, 160)]
+    durations = [80] * (len(frames) - 1) + [1200]
+    frames[0].save(
+        out / "jump.gif", save_all=True, append_images=frames[1:], duration=durations, loop=0
+    )
+
+
 def reproduce(args: argparse.Namespace) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -179,6 +202,7 @@ def reproduce(args: argparse.Namespace) -> None:
     strip = frames_figure(frames)
     strip.savefig(out / "frames.png", dpi=100)
     plt.close(strip)
+    write_side_by_side(task, rollouts, renderer, out)
 
     mean = costs.mean(1)
     at30 = int(np.nonzero(trials >= 30)[0][0])

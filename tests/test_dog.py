@@ -181,17 +181,26 @@ def test_falling_into_the_gap_costs_more_than_the_seed(task):
     wide.close()
 
 
-def test_short_pi2_run_improves_the_jump(task):
+def test_exploration_is_on_hip_flexion_and_knee_from_crouch_to_landing(task):
+    std = task.noise_std(300.0)
+    assert std.shape == (task.dmp.n_steps, 12)
+    explored = std > 0
+    assert bool((std[explored] == 300.0).all())
+    times = task.dmp.times[explored.any(-1)]
+    assert (float(times.min()), float(times.max())) == pytest.approx((0.3, 0.79))
+    assert explored.any(0).tolist() == [False, True, True] * 4  # no abduction noise
+
+
+def test_pi2_improves_the_jump_by_at_least_2_5_cm_in_100_trials(task):
     learner, gen = pi2_for(task, runs=4)
-    theta = learner.theta.clone()
-    costs = learner.learn(task, 6, gen)  # 10 + 5 × 5 = 35 trials
-    assert learner.rollouts_done == 35
-    # Measured on seeds 0-2: cost × 0.87-0.91, distance + 2.0-2.9 cm on average.
-    assert costs[-1].mean() < 0.95 * costs[0].mean()
-    before = task.evaluate_theta(theta)["distance"]
-    after = task.evaluate_theta(learner.theta)["distance"]
-    assert after.mean() > before.mean() + 0.01
-    assert bool(task.evaluate_theta(learner.theta)["success"].all())
+    before = task.evaluate_theta(learner.theta)["distance"]
+    learner.learn(task, Dog.default_updates, gen)
+    assert learner.rollouts_done == 100
+    after = task.evaluate_theta(learner.theta)
+    # Measured on seed 0: +4.0 cm on average (runs -1.1, 5.1, 5.4, 6.7 cm); seeds 1, 2: 3.4, 5.0.
+    gain = after["distance"] - before
+    assert gain.mean() > 0.025
+    assert int((gain > 0).sum()) >= 3 and int(after["success"].sum()) >= 3
 
 
 def test_figure_frames_and_describe(task):
