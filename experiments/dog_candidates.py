@@ -3,6 +3,7 @@
     python experiments/dog_candidates.py              # all candidates -> candidates.md
     python experiments/dog_candidates.py --only seed  # the candidates whose label contains "seed"
     python experiments/dog_candidates.py --keyframes  # CMA-ES on the seed keyframes -> keyframes.md
+    python experiments/dog_candidates.py --push       # stronger pushes, model variants -> push.md
 
 Each candidate is PI² on the ``dog`` task, 10 runs × 100 trials (10 roll-outs, then the best 5
 kept and 5 new), seed 0 (the chosen one also seed 1), and changes one thing against the old
@@ -275,15 +276,65 @@ def keyframe_search(args: argparse.Namespace) -> None:
     task.close()
 
 
+PUSH_MODELS: tuple[dict, ...] = (
+    {},
+    {"kp": 40.0},
+    {"kp": 40.0, "torque_limit": 6.0},
+    {"kp": 60.0, "torque_limit": 6.0, "motor_damping": 0.0},
+)
+"""Model variants of ``--push`` (keyword arguments of :func:`torchpi2.physics.build_model`)."""
+
+
+def push_probe(args: argparse.Namespace) -> None:
+    """The seed's joint angles with the push (0.38–0.55 s) exaggerated ``g`` times, replayed on
+    model variants: how far and how high a stronger push carries the robot."""
+    seed = seed_behaviour()
+    q = seed.joint_positions  # [T, 12]
+    window = torch.zeros(len(q), 1, dtype=torch.float64)
+    window[37:55] = 1.0  # states at 0.38-0.55 s
+    lines = [
+        "### Stronger pushes on model variants",
+        "",
+        "`python experiments/dog_candidates.py --push`: the seed's IK joint angles (not their "
+        "DMP fit, so g = 1 is not exactly the seed jump) as desired angles, their change during the push (0.38–0.55 s, relative to 0.37 s) scaled by g, held for 1 s "
+        "after the movement. Distance = nose x displacement at 2 s [m]; apex = highest torso "
+        "centre [m]; pitch = largest |pitch| [rad].",
+        "",
+        "| model | g = 1 | g = 1.3 | g = 1.6 | g = 2 |",
+        "|---|---|---|---|---|",
+    ]
+    for model in PUSH_MODELS:
+        sim = physics.QuadrupedSim(physics.build_model(**model))
+        cells = []
+        for g in (1.0, 1.3, 1.6, 2.0):
+            pos = q + (g - 1) * window * (q - q[36])
+            out = sim.rollout(torch.cat([pos, pos[-1:].expand(100, -1)])[None])
+            d = float(out["nose_pos"][0, -1, 0] - sim.initial_nose_pos[0])
+            apex = float(out["torso_pos"][0, :, 2].max())
+            pitch = float(out["torso_rpy"][0, :, 1].abs().max())
+            cells.append(f"{d:.3f} m, apex {apex:.3f}, pitch {pitch:.2f}")
+        sim.close()
+        lines.append(f"| {model or 'default'} | " + " | ".join(cells) + " |")
+    text = "\n".join([*lines, ""])
+    Path(args.out, "push.md").write_text(text)
+    print(text)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="experiments/results/dog")
     parser.add_argument("--only", help="run only the candidates whose group/label contains this")
     parser.add_argument("--keyframes", action="store_true", help="CMA-ES on the seed keyframes")
     parser.add_argument("--generations", type=int, default=40, help="of --keyframes")
+    parser.add_argument("--push", action="store_true", help="stronger pushes on model variants")
     args = parser.parse_args()
     Path(args.out).mkdir(parents=True, exist_ok=True)
-    keyframe_search(args) if args.keyframes else candidates(args)
+    if args.keyframes:
+        keyframe_search(args)
+    elif args.push:
+        push_probe(args)
+    else:
+        candidates(args)
 
 
 if __name__ == "__main__":
