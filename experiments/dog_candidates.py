@@ -10,7 +10,8 @@ kept and 5 new), seed 0 (the chosen one also seed 1), and changes one thing agai
 default: noise 75 on the most active basis function of all 12 joints at every step. The table
 gives the jump distance (nose x displacement after the 1 s hold) of the noiseless θ after
 learning, its gain over the candidate's own seed jump, how many runs beat the seed, how many end
-with the front feet across and the torso out of the gap, how many with all four feet across, and
+with the front feet across and the torso out of the gap, how many with all four feet across, how
+many with a foot left below the platform tops (hanging in the gap), and
 the fraction of the cost decrease reached after 30 trials.
 
 ``--keyframes`` asks how far this robot can jump at all with the seed's kind of movement: CMA-ES
@@ -48,6 +49,8 @@ class Candidate(Dog):
             the same size at every step.
         hind_weight: weight of a φ-like term Σ_hind (gap + 2 cm − x_foot)₊² on the last step
             that makes the hind feet crossing pay (feet from the pytorch-kinematics chain).
+        hang_weight: weight [1/m] of Σ_feet (−z_foot)₊ on the last step: feet left hanging
+            below the platform tops pay for their depth.
         model: keyword arguments of :func:`torchpi2.physics.build_model` (servo gains, ...).
         keyframes: ``(front, hind)`` seed keyframes.
         **kw: of :class:`~torchpi2.tasks.dog.Dog`.
@@ -59,13 +62,14 @@ class Candidate(Dog):
         joints: tuple[str, ...] | None = None,
         inverse_phase: bool = False,
         hind_weight: float = 0.0,
+        hang_weight: float = 0.0,
         model: dict | None = None,
         keyframes: tuple[Keyframes, Keyframes] | None = None,
         **kw,
     ) -> None:
         super().__init__(**kw)
         self.window, self.joints, self.inverse_phase = window, joints, inverse_phase
-        self.hind_weight = hind_weight
+        self.hind_weight, self.hang_weight = hind_weight, hang_weight
         if model:
             self.sim.close()
             self.sim = physics.QuadrupedSim(physics.build_model(gap=self.gap, **model))
@@ -88,16 +92,18 @@ class Candidate(Dog):
         return noise * steps[:, None] * torch.tensor(joints, dtype=torch.float64)
 
     def cost(self, rollout: Rollout) -> torch.Tensor:
-        if not self.hind_weight:
+        if not (self.hind_weight or self.hang_weight):
             return super().cost(rollout)
         out = self.simulate(rollout)
         q = jump_cost(
             out["torso_rpy"], out["nose_pos"][..., -1, 0], rollout.acceleration, self.goal
         )
         final = {k: out[k][..., -1, :] for k in ("joint_pos", "torso_pos", "torso_quat")}
-        hind_x = self.world_points(final, qd.FOOT_LINKS)[..., 2:, 0]
-        short = (self.gap + 0.02 - hind_x).clamp(min=0).square().sum(-1)
-        return torch.cat([q[..., :-1], (q[..., -1] + self.hind_weight * short)[..., None]], -1)
+        feet = self.world_points(final, qd.FOOT_LINKS)  # [..., 4, 3]
+        short = (self.gap + 0.02 - feet[..., 2:, 0]).clamp(min=0).square().sum(-1)
+        depth = (-feet[..., 2]).clamp(min=0).sum(-1)
+        extra = self.hind_weight * short + self.hang_weight * depth
+        return torch.cat([q[..., :-1], (q[..., -1] + extra)[..., None]], -1)
 
 
 def shifted(keyframes: Keyframes, after: float, by: float) -> Keyframes:
@@ -111,59 +117,29 @@ PUSH_LATER = (
     shifted(dg.FRONT_KEYFRAMES, 0.3, 0.03),
     shifted(dg.HIND_KEYFRAMES, 0.3, 0.03),
 )
-DEEPER = (
-    tuple((t, (x, z - 0.01 if 0.2 < t < 0.45 else z)) for t, (x, z) in dg.FRONT_KEYFRAMES),
-    tuple((t, (x, z - 0.01 if 0.2 < t < 0.45 else z)) for t, (x, z) in dg.HIND_KEYFRAMES),
-)
-
 CANDIDATES: list[tuple[str, str, dict, float, dict]] = [
     # (group, label, Candidate kwargs, noise, TrainConfig kwargs)
     ("exploration", "old default (most active basis function, all joints, all steps)", {}, 75, {}),
     ("exploration", "old default, noise 200", {}, 200, {}),
-    (
-        "exploration",
-        "noise on all basis functions (constant), 40",
-        {},
-        40,
-        {"exploration": "constant"},
-    ),
-    (
-        "exploration",
-        "noise on all basis functions (constant), 80",
-        {},
-        80,
-        {"exploration": "constant"},
-    ),
+    ("exploration", "all basis functions (constant), 80", {}, 80, {"exploration": "constant"}),
     ("exploration", "per-phase: noise × 1/x, 20", {"inverse_phase": True}, 20, {}),
     ("exploration", "hip flexion and knee only, 100", {"joints": dg.EXPLORED_JOINTS}, 100, {}),
     ("exploration", "0.3–0.8 s only, all joints, 300", {"window": (0.3, 0.8)}, 300, {}),
-    (
-        "exploration",
-        "0.3–0.8 s only × 1/x, 30",
-        {"window": (0.3, 0.8), "inverse_phase": True},
-        30,
-        {},
-    ),
     ("exploration", "0.3–0.8 s, hip flexion and knee, 200", NEW, 200, {}),
     ("exploration", "**0.3–0.8 s, hip flexion and knee, 300 (new default)**", NEW, 300, {}),
     ("exploration", "0.3–0.8 s, hip flexion and knee, 300, seed 1", NEW, 300, {"seed": 1}),
     ("exploration", "0.3–0.8 s, hip flexion and knee, 400", NEW, 400, {}),
-    ("exploration", "0.2–0.8 s, hip flexion and knee, 300", {**NEW, "window": (0.2, 0.8)}, 300, {}),
     (
-        "exploration",
-        "0.35–0.8 s, hip flexion and knee, 300",
-        {**NEW, "window": (0.35, 0.8)},
+        "cost",
+        "feet in the gap pay 4e4 Σ depth, new exploration",
+        {"hang_weight": 4e4, **NEW},
         300,
         {},
     ),
-    ("cost", "hind feet term 5e4 Σ (gap + 2 cm − x_hind)₊²", {"hind_weight": 5e4}, 75, {}),
-    ("cost", "hind feet term, new exploration", {"hind_weight": 5e4, **NEW}, 300, {}),
     ("cost", "roll/yaw weight 1000 (paper: 100)", {"angle_weight": 1000.0}, 75, {}),
     ("cost", "φ at the end of the movement (hold 0)", {"hold": 0.0}, 75, {}),
     ("model", "foot friction 1.5 (was 1.0)", {"model": {"friction": 1.5}}, 75, {}),
-    ("model", "servo kp 40 N·m/rad (was 20)", {"model": {"kp": 40.0}}, 75, {}),
     ("model", "torque limit 5 N·m (was 3)", {"model": {"torque_limit": 5.0}}, 75, {}),
-    ("model", "torque limit 6 N·m, kp 40", {"model": {"torque_limit": 6.0, "kp": 40.0}}, 75, {}),
     (
         "model",
         "no back-EMF damping (was 0.12 N·m·s/rad)",
@@ -172,9 +148,14 @@ CANDIDATES: list[tuple[str, str, dict, float, dict]] = [
         {},
     ),
     ("seed", "seed: push, tuck and landing 30 ms later", {"keyframes": PUSH_LATER}, 75, {}),
-    ("seed", "seed: crouch 1 cm deeper", {"keyframes": DEEPER}, 75, {}),
-    ("seed", "seed: push 30 ms later, new exploration", {"keyframes": PUSH_LATER, **NEW}, 300, {}),
+    ("seed", "seed 30 ms later, new exploration", {"keyframes": PUSH_LATER, **NEW}, 300, {}),
 ]
+
+
+def rank(row: str) -> int:
+    """Position of a table row's candidate in :data:`CANDIDATES`."""
+    keys = (f"| {c[0]} | {c[1]} |" for c in CANDIDATES)
+    return next((i for i, key in enumerate(keys) if row.startswith(key)), len(CANDIDATES))
 
 
 def measure(group: str, label: str, kwargs: dict, noise: float, config: dict) -> str:
@@ -199,7 +180,8 @@ def measure(group: str, label: str, kwargs: dict, noise: float, config: dict) ->
     row = (
         f"| {group} | {label} | {seed_d:.3f} | {d.mean():.3f} ± {d.std():.3f} | "
         f"{100 * (d.mean() - seed_d):+.1f} ± {100 * d.std():.1f} | {int((d > seed_d).sum())}/10 | "
-        f"{sum(o['success'])}/10 | {sum(o['all_across'])}/10 | {frac:.0%} |"
+        f"{sum(o['success'])}/10 | {sum(o['all_across'])}/10 | "
+        f"{sum(1 for k in o['feet_in_gap'] if k)}/10 | {frac:.0%} |"
     )
     print(row, f"({time.perf_counter() - start:.0f} s)", flush=True)
     return row
@@ -215,13 +197,18 @@ def candidates(args: argparse.Namespace) -> None:
         "runs); gain over the candidate's own seed jump. Noise in θ units.",
         "",
         "| group | candidate | seed jump [m] | after 100 trials [m] | gain [cm] | runs better "
-        "| front across, torso out | all four across | cost decrease at 30 trials |",
-        "|---|---|---|---|---|---|---|---|---|",
-        *(measure(*c[:3], float(c[3]), c[4]) for c in rows),
-        "",
+        "| front across, torso out | all four across | feet left in the gap | cost decrease at "
+        "30 trials |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    if args.only is None:
-        Path(args.out, "candidates.md").write_text("\n".join(lines))
+    path = Path(args.out, "candidates.md")
+    old = path.read_text().splitlines() if args.only and path.exists() else []
+    old = [line for line in old if rank(line) < len(CANDIDATES)]  # earlier rows (with --only)
+    for c in rows:
+        old = [line for line in old if not line.startswith(f"| {c[0]} | {c[1]} |")]
+        lines.append(measure(*c[:3], float(c[3]), c[4]))
+    table = sorted(lines[6:] + old, key=rank)
+    path.write_text("\n".join([*lines[:6], *table, ""]))
 
 
 def keyframe_search(args: argparse.Namespace) -> None:
@@ -296,7 +283,8 @@ def push_probe(args: argparse.Namespace) -> None:
         "### Stronger pushes on model variants",
         "",
         "`python experiments/dog_candidates.py --push`: the seed's IK joint angles (not their "
-        "DMP fit, so g = 1 is not exactly the seed jump) as desired angles, their change during the push (0.38–0.55 s, relative to 0.37 s) scaled by g, held for 1 s "
+        "DMP fit, so g = 1 is not exactly the seed jump) as desired angles, their change "
+        "during the push (0.38–0.55 s, relative to 0.37 s) scaled by g, held for 1 s "
         "after the movement. Distance = nose x displacement at 2 s [m]; apex = highest torso "
         "centre [m]; pitch = largest |pitch| [rad].",
         "",
