@@ -36,6 +36,11 @@ the abduction joints start and end at 0 (g − y₀ = 0 would switch them off) a
 0–0.5 rad on the others, so with 1 rad θ has the same meaning on every joint and so has the one
 exploration std.
 
+Exploration (:meth:`Dog.noise_std`, not the paper's): the noise is confined to the hip-flexion and
+knee joints during 0.3–0.8 s; noise earlier is integrated by the DMPs into every later step and
+tips the robot over, noise on the abduction joints only rolls it. Measured against the paper's
+exploration in ``experiments/results/dog/candidates.md``.
+
 The seed ("learning from demonstration"): a crouch–push–tuck–land movement of the feet, designed as
 cosine-eased keyframes (x, z) of each foot relative to its hip-flexion axis (left = right,
 abduction 0), converted to joint angles by :func:`~torchpi2.kinematics.inverse_kinematics` on the
