@@ -254,7 +254,11 @@ def keyframe_search(args: argparse.Namespace) -> None:
             f"{float(o['distance'][0]):.3f} m, front feet across and torso out: "
             f"{bool(o['success'][0])}, all four across: {bool(o['all_across'][0])}.",
             "",
-            f"Best keyframes (front, hind): `{frames(best)}`",
+            "Best keyframes (time [s], (x, z) [m]), front then hind: "
+            + "; ".join(
+                ", ".join(f"{t:.3f} ({x:.3f}, {z:.3f})" for t, (x, z) in keys)
+                for keys in frames(best)
+            ),
             "",
         ]
     )
