@@ -29,11 +29,13 @@ import numpy as np
 import torch
 from dog_jump import learn, outcome
 
-from torchpi2 import physics
-from torchpi2 import quadruped as qd
-from torchpi2.dmp import Rollout
+from torchpi2.dmp import Trajectory
+from torchpi2.robots import physics
+from torchpi2.robots import quadruped as qd
 from torchpi2.tasks import dog as dg
-from torchpi2.tasks.dog import Dog, Keyframes, jump_cost, seed_behaviour, seed_dmp
+from torchpi2.tasks import dog_seed
+from torchpi2.tasks.dog import Dog, jump_cost
+from torchpi2.tasks.dog_seed import Keyframes, seed_behaviour, seed_dmp
 
 OLD_NOISE = 75.0
 """The previous default: noise on the most active basis function, every joint and step."""
@@ -51,7 +53,7 @@ class Candidate(Dog):
             that makes the hind feet crossing pay (feet from the pytorch-kinematics chain).
         hang_weight: weight [1/m] of Σ_feet (−z_foot)₊ on the last step: feet left hanging
             below the platform tops pay for their depth.
-        model: keyword arguments of :func:`torchpi2.physics.build_model` (servo gains, ...).
+        model: keyword arguments of :func:`torchpi2.robots.physics.build_model` (servo gains, ...).
         keyframes: ``(front, hind)`` seed keyframes.
         **kw: of :class:`~torchpi2.tasks.dog.Dog`.
     """
@@ -79,7 +81,7 @@ class Candidate(Dog):
             self.seed = seed_behaviour(d.duration, d.dt, d.n_basis, *keyframes)
             self.dmp = seed_dmp(self.seed.joint_positions[-1], d.duration, d.dt, d.n_basis)
 
-    def noise_std(self, noise: float) -> float | torch.Tensor:
+    def exploration_std(self, noise: float) -> float | torch.Tensor:
         if self.window is None and self.joints is None and not self.inverse_phase:
             return noise  # the paper's: every joint, every step
         times = self.dmp.times
@@ -91,10 +93,10 @@ class Candidate(Dog):
         joints = [self.joints is None or n.endswith(self.joints) for n in qd.JOINT_NAMES]
         return noise * steps[:, None] * torch.tensor(joints, dtype=torch.float64)
 
-    def cost(self, rollout: Rollout) -> torch.Tensor:
+    def cost(self, rollout: Trajectory) -> torch.Tensor:
         if not (self.hind_weight or self.hang_weight):
             return super().cost(rollout)
-        out = self.simulate(rollout)
+        out = self.simulate(rollout.position)
         q = jump_cost(
             out["torso_rpy"], out["nose_pos"][..., -1, 0], rollout.acceleration, self.goal
         )
@@ -112,10 +114,10 @@ def shifted(keyframes: Keyframes, after: float, by: float) -> Keyframes:
 
 
 NEW = {"window": dg.EXPLORED_WINDOW, "joints": dg.EXPLORED_JOINTS}
-"""The new default exploration (:meth:`torchpi2.tasks.dog.Dog.noise_std`)."""
+"""The new default exploration (:meth:`torchpi2.tasks.dog.Dog.exploration_std`)."""
 PUSH_LATER = (
-    shifted(dg.FRONT_KEYFRAMES, 0.3, 0.03),
-    shifted(dg.HIND_KEYFRAMES, 0.3, 0.03),
+    shifted(dog_seed.FRONT_KEYFRAMES, 0.3, 0.03),
+    shifted(dog_seed.HIND_KEYFRAMES, 0.3, 0.03),
 )
 CANDIDATES: list[tuple[str, str, dict, float, dict]] = [
     # (group, label, Candidate kwargs, noise, TrainConfig kwargs)
@@ -216,7 +218,7 @@ def keyframe_search(args: argparse.Namespace) -> None:
     import cma
 
     task = Dog()
-    base = (dg.FRONT_KEYFRAMES, dg.HIND_KEYFRAMES)
+    base = (dog_seed.FRONT_KEYFRAMES, dog_seed.HIND_KEYFRAMES)
 
     def frames(v: np.ndarray) -> tuple[Keyframes, Keyframes]:
         v = np.asarray(v).reshape(2, 5, 3)
@@ -273,7 +275,8 @@ PUSH_MODELS: tuple[dict, ...] = (
     {"kp": 40.0, "torque_limit": 6.0},
     {"kp": 60.0, "torque_limit": 6.0, "motor_damping": 0.0},
 )
-"""Model variants of ``--push`` (keyword arguments of :func:`torchpi2.physics.build_model`)."""
+"""Model variants of ``--push`` (keyword arguments of
+:func:`torchpi2.robots.physics.build_model`)."""
 
 
 def push_probe(args: argparse.Namespace) -> None:

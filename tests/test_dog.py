@@ -8,16 +8,15 @@ import pytest
 import torch
 from conftest import pi2_for
 
-from torchpi2 import TASKS, quadruped
-from torchpi2.kinematics import KinematicChain, inverse_kinematics
-from torchpi2.physics import URDF_PATH
+from torchpi2 import TASKS
+from torchpi2.robots import KinematicChain, inverse_kinematics, quadruped
+from torchpi2.robots.quadruped import URDF_PATH
 from torchpi2.tasks.base import THETA_SCALE
-from torchpi2.tasks.dog import (
+from torchpi2.tasks.dog import Dog, jump_cost
+from torchpi2.tasks.dog_seed import (
     FRONT_KEYFRAMES,
     HIND_KEYFRAMES,
     REACH,
-    Dog,
-    jump_cost,
     seed_behaviour,
     seed_foot_targets,
 )
@@ -173,7 +172,7 @@ def test_falling_into_the_gap_costs_more_than_the_seed(task):
     # tumbles (roll and yaw costs); measured cost 8.2e4 against 9.2e3 across the 14 cm gap.
     wide = Dog(gap=0.2)
     theta = wide.initial_theta()[None]
-    out = wide.simulate(wide.rollout(theta))
+    out = wide.simulate(wide.rollout(theta).position)
     o = wide.outcome(out)
     assert bool(o["fell"]) and int(o["feet_in_gap"]) == 4 and not bool(o["success"])
     assert out["nose_pos"][-1, 0] < wide.gap
@@ -182,7 +181,7 @@ def test_falling_into_the_gap_costs_more_than_the_seed(task):
 
 
 def test_exploration_is_on_hip_flexion_and_knee_from_crouch_to_landing(task):
-    std = task.noise_std(300.0)
+    std = task.exploration_std(300.0)
     assert std.shape == (task.dmp.n_steps, 12)
     explored = std > 0
     assert bool((std[explored] == 300.0).all())
@@ -195,7 +194,7 @@ def test_pi2_improves_the_jump_by_at_least_2_5_cm_in_100_trials(task):
     learner, gen = pi2_for(task, runs=4)
     before = task.evaluate_theta(learner.theta)["distance"]
     learner.learn(task, Dog.default_updates, gen)
-    assert learner.rollouts_done == 100
+    assert learner.total_rollouts == 100
     after = task.evaluate_theta(learner.theta)
     # Measured on seed 0: +4.0 cm on average (runs -1.1, 5.1, 5.4, 6.7 cm); seeds 1, 2: 3.4, 5.0.
     gain = after["distance"] - before
@@ -239,5 +238,5 @@ def test_train_cli_runs_the_dog_task(tmp_path, train_cli):
     assert "pi2 on dog: cost" in out.stdout
     (run_dir,) = tmp_path.iterdir()
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["rollouts"] == [0, 10, 15]  # 10 first, then 5 new with 5 reused
+    assert summary["total_rollouts"] == [0, 10, 15]  # 10 first, then 5 new with 5 reused
     assert len(summary["costs"]) == 3 and summary["initial_cost"] > 0

@@ -44,7 +44,7 @@ def test_scores_with_a_per_step_std(dmp):
     noise = learner.ask(torch.Generator().manual_seed(1)).noise
     scores = learner.scores(noise)
     assert bool(torch.isfinite(scores).all()) and bool((scores[:, :, :20] == 0).all())
-    draw = learner.sampler.draw_steps.clone()
+    draw = learner.sampler.draw_starts.clone()
     draw[:20] = False
     torch.testing.assert_close(scores[:, :, draw], noise[:, :, draw] / 4.0)
 

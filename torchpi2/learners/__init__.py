@@ -1,6 +1,14 @@
 """Learners: PI² and the paper's comparison algorithms, on one ask/tell base class."""
 
-from torchpi2.learners.base import Exploration, Learner, NonFiniteCostError, UpdateError
+from torchpi2.learners.backprop import Backprop
+from torchpi2.learners.base import (
+    Callback,
+    Exploration,
+    History,
+    Learner,
+    NonFiniteCostError,
+    UpdateError,
+)
 from torchpi2.learners.enac import ENAC
 from torchpi2.learners.gpomdp import GPOMDP
 from torchpi2.learners.gradient import GradientLearner
@@ -9,7 +17,7 @@ from torchpi2.learners.power import PoWER
 from torchpi2.learners.reinforce import Reinforce
 
 LEARNERS: dict[str, type[Learner]] = {
-    cls.name: cls for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER)
+    cls.name: cls for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER, Backprop)
 }
 """Learner classes by their ``--learner`` name."""
 
@@ -18,8 +26,11 @@ __all__ = [
     "GPOMDP",
     "LEARNERS",
     "PI2",
+    "Backprop",
+    "Callback",
     "Exploration",
     "GradientLearner",
+    "History",
     "Learner",
     "NonFiniteCostError",
     "PoWER",
