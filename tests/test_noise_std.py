@@ -61,3 +61,13 @@ def test_scores_with_a_per_step_std(dmp):
 def test_bad_per_step_std_is_refused(dmp, std, match):
     with pytest.raises(ValueError, match=match):
         PI2(dmp, torch.zeros(2, 5).double(), noise_std=std.double())
+
+
+def test_logged_std_is_the_mean_of_the_explored_entries(dmp):
+    std = torch.zeros(50, 2, dtype=torch.float64)
+    std[10:30, 1] = 5.0
+    learner = PI2(dmp, torch.zeros(2, 5).double(), rollouts=4, noise_std=std)
+    assert learner.hparams()["noise_std"] == 5.0
+    exploration = learner.ask(torch.Generator().manual_seed(0))
+    metrics = learner.tell(exploration, torch.ones(1, 4, 50, dtype=torch.float64))
+    assert metrics["charts/noise_std"] == 5.0

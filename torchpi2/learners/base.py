@@ -83,6 +83,12 @@ def projection_coefficients(noise: Tensor, basis: Tensor) -> Tensor:
     return (noise @ basis[:, :, None])[..., 0] / basis.square().sum(-1)[:, None]
 
 
+def explored_mean(std: Tensor) -> Tensor:
+    """Mean noise std for logging: over DOFs of a ``[d]`` std, over the explored (non-zero)
+    entries of a ``[T, d]`` one."""
+    return std[std > 0].mean() if std.dim() == 2 else std.mean()
+
+
 def cost_to_go(costs: Tensor) -> Tensor:
     """S_i = Σ_{j≥i} c_j along the last dimension: ``[..., T] -> [..., T]``."""
     return costs.flip(-1).cumsum(-1).flip(-1)
@@ -316,7 +322,7 @@ class Learner(ABC):
                 "charts/rollout_cost_mean": float(totals.mean()),
                 "charts/rollout_cost_min": float(totals.min(1).values.mean()),
                 "charts/rollout_cost_max": float(totals.max(1).values.mean()),
-                "charts/noise_std": float(std.mean()),
+                "charts/noise_std": float(explored_mean(std)),
                 "learner/update_norm": float(delta.flatten(1).norm(dim=1).mean()),
             }
         )
@@ -452,7 +458,7 @@ class Learner(ABC):
             "learner": self.name,
             "rollouts": self.rollouts,
             "reuse": self.reuse,
-            "noise_std": float(self.noise_std.mean()),
+            "noise_std": float(explored_mean(self.noise_std)),
             "exploration": self.sampler.mode,
             "anneal_updates": self.anneal_updates or 0,
             "runs": self.runs,
