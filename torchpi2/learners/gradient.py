@@ -54,9 +54,15 @@ class GradientLearner(Learner):
 
         Each held draw ε ~ N(0, σ²) contributes ε / σ² once, at the time step where it is drawn,
         so the sum over time is the score of the whole roll-out. Valid for freshly drawn noise
-        only (not for re-expressed, reused roll-outs, which these learners refuse).
+        only (not for re-expressed, reused roll-outs, which these learners refuse). With a per-step
+        std ``[T, d]``, σ is the std at that step, and a draw that starts where σ = 0 contributes
+        nothing.
         """
-        std = self.current_std()[:, None]  # [d, 1]
+        std = self.current_std()
+        if std.dim() == 2:  # [T, d]: per time step
+            inv = torch.where(std > 0, std.square().reciprocal(), torch.zeros_like(std))
+            return noise * (self.sampler.draw_starts[:, None] * inv)[:, :, None]
+        std = std[:, None]  # [d, 1]
         return noise * self.sampler.draw_starts[:, None, None] / std.square()
 
     @abstractmethod

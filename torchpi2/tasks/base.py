@@ -74,6 +74,12 @@ class Task(ABC):
     def __call__(self, params: Tensor) -> Tensor:
         return self.cost(self.rollout(params))
 
+    def exploration_std(self, noise_std: float) -> float | Tensor:
+        """The learners' exploration std for a ``--noise-std`` of ``noise_std``: the number
+        itself, or, for a task that explores only where it matters, ``[T, d]`` per time step and
+        DOF."""
+        return noise_std
+
     def describe(self) -> dict[str, float | int | str]:
         """The task's parameters, for logging."""
         return {
