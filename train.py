@@ -87,9 +87,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--exploration",
         choices=MODES,
-        default="active",
         help="active: noise on the most active basis function, held while it stays most "
-        "active; constant: noise on all basis functions, held for the roll-out",
+        "active; constant: noise on all basis functions, held for the roll-out; default: "
+        "active (constant for pi2cma, pibb, cmaes)",
     )
     p.add_argument(
         "--anneal", action="store_true", help="anneal the noise linearly to 10%% over the updates"

@@ -52,8 +52,9 @@ class TrainConfig:
     """Torch device, e.g. cpu, cuda, cuda:1."""
     dtype: str = "float64"
     """Floating-point type: float64 or float32."""
-    exploration: str = "active"
-    """active: noise on the most active basis function only; constant: all, held per roll-out."""
+    exploration: str | None = None
+    """active: noise on the most active basis function only; constant: all, held per roll-out;
+    default: the learner's (active; constant for pi2cma, pibb, cmaes)."""
     anneal: bool = False
     """Anneal the noise std linearly to 10% over the updates."""
     learning_rate: float | None = None
@@ -173,6 +174,9 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
         updates=task_cls.default_updates if config.updates is None else config.updates,
         rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
         noise=table.get("noise", task_cls.default_noise) if config.noise is None else config.noise,
+        exploration=learner_cls.default_exploration
+        if config.exploration is None
+        else config.exploration,
         reuse=int(table.get("reuse", task_cls.default_reuse if learner_cls.supports_reuse else 0))
         if config.reuse is None
         else config.reuse,

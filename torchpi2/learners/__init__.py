@@ -1,23 +1,31 @@
 """Learners: PI² and the paper's comparison algorithms, on one ask/tell base class."""
 
 from torchpi2.learners.base import Exploration, Learner, NonFiniteCostError, UpdateError
+from torchpi2.learners.cmaes import CMAES
+from torchpi2.learners.covariance import CovarianceLearner
 from torchpi2.learners.enac import ENAC
 from torchpi2.learners.gpomdp import GPOMDP
 from torchpi2.learners.gradient import GradientLearner
 from torchpi2.learners.pi2 import PI2
+from torchpi2.learners.pi2cma import PI2CMA
+from torchpi2.learners.pibb import PIBB
 from torchpi2.learners.power import PoWER
 from torchpi2.learners.reinforce import Reinforce
 
 LEARNERS: dict[str, type[Learner]] = {
-    cls.name: cls for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER)
+    cls.name: cls for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER, PI2CMA, PIBB, CMAES)
 }
 """Learner classes by their ``--learner`` name."""
 
 __all__ = [
+    "CMAES",
     "ENAC",
     "GPOMDP",
     "LEARNERS",
     "PI2",
+    "PI2CMA",
+    "PIBB",
+    "CovarianceLearner",
     "Exploration",
     "GradientLearner",
     "Learner",

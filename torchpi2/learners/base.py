@@ -119,6 +119,8 @@ class Learner(ABC):
     supports_reuse: ClassVar[bool] = True
     uses_log_reward: ClassVar[bool] = False
     """True for learners that need the task's probability-like reward (``log_reward=``)."""
+    default_exploration: ClassVar[str] = "active"
+    """The exploration mode ``train.py`` uses when none is given."""
 
     def __init__(
         self,

@@ -48,6 +48,11 @@ def time_average(delta: Tensor, kernels: Tensor) -> Tensor:
     return torch.einsum("tp,...tdp->...dp", weight, delta) / weight.sum(0)
 
 
+def weight_entropy(P: Tensor) -> float:
+    """Entropy of roll-out weights ``[R, K, ...]`` over ``K``, averaged over the rest."""
+    return float(-(P * P.clamp_min(1e-300).log()).sum(1).mean())
+
+
 class PI2(Learner):
     """PI² exactly as in Table 2, with optional roll-out reuse (Section 5.4).
 
@@ -62,12 +67,21 @@ class PI2(Learner):
     def _delta(
         self, noise: Tensor, costs: Tensor, step_costs: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
-        basis = self.dmp.basis
-        c = projection_coefficients(noise, basis)  # [R, K, T, d]: M_t ε_t = c_t g_t
+        return self.mean_update(*self.probabilities(noise, costs))
+
+    def probabilities(self, noise: Tensor, costs: Tensor) -> tuple[Tensor, Tensor]:
+        """Projection coefficients c ``[R, K, T, d]`` (M_t ε_t = c_t g_t) and the probability P
+        ``[R, K, T]`` of each roll-out per time step, from noise ``[R, K, T, d, p]`` and state
+        costs ``[R, K, T]``."""
+        c = projection_coefficients(noise, self.dmp.basis)
         S = cost_to_go(self.projected_step_costs(c, costs))  # [R, K, T]
-        P = path_integral_weights(S, H)
+        return c, path_integral_weights(S, H)
+
+    def mean_update(self, c: Tensor, P: Tensor) -> tuple[Tensor, dict[str, float]]:
+        """δθ ``[R, d, p]`` (time-averaged Σ_k P_k M_t ε_t,k) and the weight entropy."""
+        basis = self.dmp.basis
         # δθ_t = Σ_k P_k M_t ε_t,k = g_t Σ_k P_k c_t,k.
         weighted = (P[..., None] * c).sum(1)  # [R, T, d]
         per_step = weighted[..., None] * basis[:, None, :]  # [R, T, d, p]
-        entropy = -(P * P.clamp_min(1e-300).log()).sum(1).mean()
-        return time_average(per_step, self.dmp.kernels), {"learner/weight_entropy": float(entropy)}
+        metrics = {"learner/weight_entropy": weight_entropy(P)}
+        return time_average(per_step, self.dmp.kernels), metrics

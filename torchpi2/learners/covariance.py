@@ -1,0 +1,210 @@
+"""Exploration from an adapted covariance: the machinery PI²-CMA, PI^BB and CMA-ES share.
+
+- :func:`weighted_covariance`: Σ̂ = Σ_k P_k ε_k ε_kᵀ of probability-weighted samples;
+- :func:`bound_eigenvalues`: a covariance with its eigenvalues raised to a lower bound, and a
+  factor A with A Aᵀ = Σ to sample from;
+- :func:`gaussian`: ε = A z, z ~ N(0, I), batched;
+- :func:`spectrum_metrics`: the largest and smallest std and the condition number, for logging;
+- :func:`check_adaptive`: the base-class options such a learner accepts;
+- :class:`CovarianceLearner`: a :class:`~torchpi2.learners.base.Learner` whose exploration is
+  ε_d ~ N(0, Σ_d) per DOF, a full ``[p, p]`` covariance per DOF (block diagonal over DOFs), one
+  draw held for the whole roll-out, re-estimated after every update from the learner's
+  per-roll-out weights.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import torch
+from torch import Tensor
+
+from torchpi2.dmp import DMP
+from torchpi2.learners.base import Exploration, Learner
+
+
+def weighted_covariance(samples: Tensor, weights: Tensor) -> Tensor:
+    """Σ̂ = Σ_k P_k ε_k ε_kᵀ (about zero, the mean the samples were drawn around).
+
+    Args:
+        samples: ``[..., K, n]`` samples ε_k.
+        weights: ``[..., K]`` their weights P_k (summing to one over ``K``).
+
+    Returns:
+        ``[..., n, n]``.
+    """
+    return torch.einsum("...k,...ki,...kj->...ij", weights, samples, samples)
+
+
+def bound_eigenvalues(
+    covariance: Tensor, minimum: Tensor | float
+) -> tuple[Tensor, Tensor, Tensor]:
+    """Raise the eigenvalues of a symmetric ``[..., n, n]`` covariance to at least ``minimum``.
+
+    Args:
+        covariance: ``[..., n, n]``.
+        minimum: lower bound on the eigenvalues (a variance), broadcastable to ``[..., 1]``.
+
+    Returns:
+        The bounded covariance ``[..., n, n]``, a factor A ``[..., n, n]`` with A Aᵀ = Σ, and the
+        bounded eigenvalues ``[..., n]``.
+    """
+    values, vectors = torch.linalg.eigh(covariance)
+    values = torch.maximum(values, torch.as_tensor(minimum, dtype=values.dtype).to(values))
+    factor = vectors * values.sqrt()[..., None, :]
+    return factor @ factor.mT, factor, values
+
+
+def gaussian(factor: Tensor, draws: int, generator: torch.Generator) -> Tensor:
+    """``draws`` samples ε = A z, z ~ N(0, I), from each factor A with A Aᵀ = Σ.
+
+    Args:
+        factor: ``[R, ..., n, n]``, one factor per run (and, e.g., per DOF).
+        draws: samples per factor ``K``.
+        generator: source of randomness (on the factor's device).
+
+    Returns:
+        ``[R, K, ..., n]``; z is drawn in that layout, so A = σ I gives exactly σ z.
+    """
+    runs, *rest, n, _ = factor.shape
+    z = torch.randn(
+        (runs, draws, *rest, n), generator=generator, dtype=factor.dtype, device=factor.device
+    )
+    return (factor[:, None] @ z[..., None])[..., 0]
+
+
+def spectrum_metrics(variances: Tensor) -> dict[str, float]:
+    """``learner/`` metrics of covariances from their eigenvalues ``[..., n]``, averaged over the
+    leading dimensions: the largest and smallest std and the condition number (their ratio,
+    squared)."""
+    largest = variances.max(-1).values
+    smallest = variances.min(-1).values.clamp_min(torch.finfo(variances.dtype).tiny)
+    return {
+        "learner/std_max": float(largest.sqrt().mean()),
+        "learner/std_min": float(smallest.sqrt().mean()),
+        "learner/condition": float((largest / smallest).mean()),
+    }
+
+
+def check_adaptive(name: str, options: dict[str, Any]) -> dict[str, Any]:
+    """The base-class options of a learner that adapts its own exploration, checked: the
+    exploration must be ``"constant"`` (one draw per roll-out on every basis function) and
+    there is no annealing. Returns ``options`` with the exploration set."""
+    mode = options.get("exploration", "constant")
+    if mode != "constant":
+        raise ValueError(
+            f"{name} explores all basis functions with one draw per roll-out from its adapted "
+            f"covariance (exploration 'constant'), not {mode!r}"
+        )
+    if options.get("anneal_updates") is not None:
+        raise ValueError(f"{name} adapts its own exploration; it cannot be annealed")
+    return {**options, "exploration": "constant"}
+
+
+class CovarianceLearner(Learner):
+    """A learner exploring with ε_d ~ N(0, Σ_d) per DOF, held for the whole roll-out.
+
+    Σ_d starts at σ_d² I (``noise_std``, the one setting to choose). After each update, from the
+    subclass's per-roll-out weights P_k: Σ_d ← (1 − λ) Σ_d + λ Σ_k P_k ε_k,d ε_k,dᵀ with the
+    covariance learning rate λ, then every eigenvalue is raised to at least (``min_std_fraction``
+    σ_d)², so exploration never collapses. ``covariance_learning_rate = 0`` freezes Σ.
+
+    Args:
+        dmp, theta, **kwargs: as :class:`~torchpi2.learners.base.Learner`; ``exploration`` must
+            be ``"constant"`` (all basis functions, one draw per roll-out) and there is no
+            annealing: the covariance adaptation sets the noise.
+        covariance_learning_rate: λ in [0, 1].
+        min_std_fraction: lower bound on the std along any direction, as a fraction of the
+            initial std, in (0, 1].
+    """
+
+    default_exploration: ClassVar[str] = "constant"
+    min_rollouts: ClassVar[int] = 3
+    default_covariance_learning_rate: ClassVar[float] = 1.0
+    default_min_std_fraction: ClassVar[float] = 0.01
+
+    def __init__(
+        self,
+        dmp: DMP,
+        theta: Tensor,
+        *,
+        covariance_learning_rate: float | None = None,
+        min_std_fraction: float | None = None,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(dmp, theta, **check_adaptive(self.name, kwargs))
+        rate = (
+            self.default_covariance_learning_rate
+            if covariance_learning_rate is None
+            else float(covariance_learning_rate)
+        )
+        if not 0.0 <= rate <= 1.0:
+            raise ValueError(f"covariance learning rate must be in [0, 1], got {rate}")
+        fraction = self.default_min_std_fraction if min_std_fraction is None else min_std_fraction
+        if not 0.0 < fraction <= 1.0:
+            raise ValueError(f"min std fraction must be in (0, 1], got {fraction}")
+        self.covariance_learning_rate, self.min_std_fraction = rate, float(fraction)
+        self.min_variance = (fraction * self.noise_std).square()[:, None]  # [d, 1]
+        eye = torch.eye(dmp.n_basis, dtype=dmp.dtype, device=dmp.device)
+        variance = self.noise_std.square()[:, None, None] * eye  # [d, p, p]
+        self.covariance = variance.expand(self.runs, -1, -1, -1).clone()  # [R, d, p, p]
+        self.factor = self.covariance.sqrt()  # diagonal: A = σ I
+        self.variances = variance.diagonal(dim1=-2, dim2=-1).expand(self.runs, -1, -1).clone()
+
+    def required_rollouts(self, dmp: DMP) -> tuple[int, str]:
+        del dmp
+        return self.min_rollouts, (
+            " (with 2 the h = 10 weighting gives the better one weight 0.99995, so the "
+            "covariance estimate would be that one roll-out's outer product)"
+        )
+
+    def current_std(self) -> Tensor:
+        """``[d]`` root mean variance of each DOF's covariance, averaged over runs."""
+        return torch.diagonal(self.covariance, dim1=-2, dim2=-1).mean(-1).sqrt().mean(0)
+
+    def ask(self, generator: torch.Generator) -> Exploration:
+        """ε ~ N(0, Σ_d) per run, roll-out and DOF, the same at every time step."""
+        k = self.rollouts if self._kept is None else self.rollouts - self.reuse
+        eps = gaussian(self.factor, k, generator)  # [R, K, d, p]
+        noise = eps[:, :, None].expand(-1, -1, self.dmp.n_steps, -1, -1)
+        return Exploration(self.theta[:, None, None] + noise, noise)
+
+    def adapt(self, noise: Tensor, weights: Tensor) -> dict[str, float]:
+        """Re-estimate Σ from the roll-outs of this update.
+
+        Args:
+            noise: ``[R, K, T, d, p]`` ε relative to the θ they were drawn around (held, so the
+                first time step is used).
+            weights: ``[R, K]`` probability of each roll-out.
+
+        Returns:
+            ``learner/`` metrics of the new covariance.
+        """
+        if self.covariance_learning_rate > 0:
+            estimate = weighted_covariance(noise[:, :, 0].transpose(1, 2), weights[:, None])
+            rate = self.covariance_learning_rate
+            blended = (1 - rate) * self.covariance + rate * estimate
+            bounded = bound_eigenvalues(blended, self.min_variance)
+            self.covariance, self.factor, self.variances = bounded
+        return spectrum_metrics(self.variances)
+
+    def hparams(self) -> dict[str, float | int | str]:
+        return {
+            **super().hparams(),
+            "covariance_learning_rate": self.covariance_learning_rate,
+            "min_std_fraction": self.min_std_fraction,
+        }
+
+    def _extra_state(self) -> dict[str, Any]:
+        return {k: getattr(self, k).clone() for k in ("covariance", "factor", "variances")}
+
+    def _load_extra_state(self, state: dict[str, Any]) -> None:
+        cov = torch.as_tensor(state["covariance"]).to(self.covariance)
+        if cov.shape != self.covariance.shape:
+            raise ValueError(
+                f"checkpoint covariance is {list(cov.shape)}, learner has "
+                f"{list(self.covariance.shape)}"
+            )
+        self.covariance = cov
+        self.factor = torch.as_tensor(state["factor"]).to(cov)
+        self.variances = torch.as_tensor(state["variances"]).to(cov)

@@ -1,0 +1,33 @@
+"""PI²-CMA: PI² with covariance matrix adaptation (Stulp & Sigaud, ICML 2012)."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import torch
+from torch import Tensor
+
+from torchpi2.learners.covariance import CovarianceLearner
+from torchpi2.learners.pi2 import PI2
+
+
+class PI2CMA(CovarianceLearner, PI2):
+    """PI²'s mean update (Table 2: per time step, then the time average of eq. 38) from
+    exploration ε_d ~ N(0, Σ_d) held for the roll-out, and Σ re-estimated from the same
+    probabilities: Σ̂_d = Σ_i (N − i) Σ_k P_k,i ε_k,d ε_k,dᵀ / Σ_i (N − i) (ε is the same at every
+    step, so this is the estimate under the time-averaged weights), blended and bounded as in
+    :class:`~torchpi2.learners.covariance.CovarianceLearner`. With the covariance learning rate
+    0 it is PI² with ``"constant"`` exploration of std σ.
+    """
+
+    name: ClassVar[str] = "pi2cma"
+
+    def _delta(
+        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+    ) -> tuple[Tensor, dict[str, float]]:
+        c, P = self.probabilities(noise, costs)  # P [R, K, T]
+        delta, metrics = self.mean_update(c, P)
+        n = P.shape[-1]
+        remaining = torch.arange(n, 0, -1, dtype=P.dtype, device=P.device)  # N - i
+        metrics.update(self.adapt(noise, P @ remaining / remaining.sum()))
+        return delta, metrics
