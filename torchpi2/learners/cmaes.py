@@ -17,6 +17,9 @@ from torchpi2.learners.covariance import (
     weighted_covariance,
 )
 
+MAX_CONDITION = 1e14
+"""Largest condition number of C used for sampling (pycma's ``tolconditioncov``): smaller
+eigenvalues are raised to this bound, e.g. where the cost ignores some directions of θ."""
 STATE = ("sigma", "C", "B", "D", "p_sigma", "p_c")
 
 
@@ -29,7 +32,8 @@ class CMAES(Learner):
     distribution is N(θ, σ² C), σ₀ = the largest ``noise_std`` and C₀ diagonal with the ratio of
     each DOF's std to σ₀ squared (I for one std). Each sample is held for the whole roll-out. The
     eigendecomposition C = B D² Bᵀ used for sampling is refreshed lazily, every
-    1 / (10 n (c₁ + c_μ)) updates, as in the tutorial's code. On-policy: no roll-out reuse.
+    1 / (10 n (c₁ + c_μ)) updates, as in the tutorial's code, and its condition number is kept
+    at most :data:`MAX_CONDITION`. On-policy: no roll-out reuse.
     """
 
     name: ClassVar[str] = "cmaes"
@@ -101,7 +105,8 @@ class CMAES(Learner):
         self.C, self.p_sigma, self.p_c = (C + C.mT) / 2, p_sigma, p_c
         if self.updates + 1 - self.eigen_at > self.eigen_gap:
             values, self.B = torch.linalg.eigh(self.C)
-            self.D = values.clamp_min(0).sqrt()
+            floor = values[:, -1:] / MAX_CONDITION
+            self.D = torch.maximum(values, floor).sqrt()
             self.eigen_at = self.updates + 1
         metrics = spectrum_metrics((self.sigma[:, None] * self.D).square())
         metrics["learner/step_size"] = float(self.sigma.mean())

@@ -37,20 +37,20 @@ def weighted_covariance(samples: Tensor, weights: Tensor) -> Tensor:
 
 
 def bound_eigenvalues(
-    covariance: Tensor, minimum: Tensor | float
+    covariance: Tensor, minimum: Tensor, maximum: Tensor
 ) -> tuple[Tensor, Tensor, Tensor]:
-    """Raise the eigenvalues of a symmetric ``[..., n, n]`` covariance to at least ``minimum``.
+    """Clamp the eigenvalues of a symmetric ``[..., n, n]`` covariance to [minimum, maximum].
 
     Args:
         covariance: ``[..., n, n]``.
-        minimum: lower bound on the eigenvalues (a variance), broadcastable to ``[..., 1]``.
+        minimum, maximum: bounds on the eigenvalues (variances), broadcastable to ``[..., 1]``.
 
     Returns:
         The bounded covariance ``[..., n, n]``, a factor A ``[..., n, n]`` with A Aᵀ = Σ, and the
         bounded eigenvalues ``[..., n]``.
     """
     values, vectors = torch.linalg.eigh(covariance)
-    values = torch.maximum(values, torch.as_tensor(minimum, dtype=values.dtype).to(values))
+    values = torch.minimum(torch.maximum(values, minimum), maximum)
     factor = vectors * values.sqrt()[..., None, :]
     return factor @ factor.mT, factor, values
 
@@ -120,8 +120,9 @@ class CovarianceLearner(Learner):
 
     default_exploration: ClassVar[str] = "constant"
     min_rollouts: ClassVar[int] = 3
-    default_covariance_learning_rate: ClassVar[float] = 1.0
+    default_covariance_learning_rate: ClassVar[float] = 0.5
     default_min_std_fraction: ClassVar[float] = 0.01
+    default_max_std_fraction: ClassVar[float] = 1.0
 
     def __init__(
         self,
@@ -130,6 +131,7 @@ class CovarianceLearner(Learner):
         *,
         covariance_learning_rate: float | None = None,
         min_std_fraction: float | None = None,
+        max_std_fraction: float | None = None,
         **kwargs: Any,
     ) -> None:
         super().__init__(dmp, theta, **check_adaptive(self.name, kwargs))
@@ -143,8 +145,13 @@ class CovarianceLearner(Learner):
         fraction = self.default_min_std_fraction if min_std_fraction is None else min_std_fraction
         if not 0.0 < fraction <= 1.0:
             raise ValueError(f"min std fraction must be in (0, 1], got {fraction}")
-        self.covariance_learning_rate, self.min_std_fraction = rate, float(fraction)
+        top = self.default_max_std_fraction if max_std_fraction is None else max_std_fraction
+        if not top >= 1.0:
+            raise ValueError(f"max std fraction must be at least 1, got {top}")
+        self.covariance_learning_rate = rate
+        self.min_std_fraction, self.max_std_fraction = float(fraction), float(top)
         self.min_variance = (fraction * self.noise_std).square()[:, None]  # [d, 1]
+        self.max_variance = (top * self.noise_std).square()[:, None]
         eye = torch.eye(dmp.n_basis, dtype=dmp.dtype, device=dmp.device)
         variance = self.noise_std.square()[:, None, None] * eye  # [d, p, p]
         self.covariance = variance.expand(self.runs, -1, -1, -1).clone()  # [R, d, p, p]
@@ -181,10 +188,14 @@ class CovarianceLearner(Learner):
             ``learner/`` metrics of the new covariance.
         """
         if self.covariance_learning_rate > 0:
-            estimate = weighted_covariance(noise[:, :, 0].transpose(1, 2), weights[:, None])
+            eps = noise[:, :, 0]
+            if weights.dim() == 2:
+                estimate = weighted_covariance(eps.transpose(1, 2), weights[:, None])
+            else:
+                estimate = torch.einsum("rkjl,rkdj,rkdl->rdjl", weights, eps, eps)
             rate = self.covariance_learning_rate
             blended = (1 - rate) * self.covariance + rate * estimate
-            bounded = bound_eigenvalues(blended, self.min_variance)
+            bounded = bound_eigenvalues(blended, self.min_variance, self.max_variance)
             self.covariance, self.factor, self.variances = bounded
         return spectrum_metrics(self.variances)
 
@@ -193,6 +204,7 @@ class CovarianceLearner(Learner):
             **super().hparams(),
             "covariance_learning_rate": self.covariance_learning_rate,
             "min_std_fraction": self.min_std_fraction,
+            "max_std_fraction": self.max_std_fraction,
         }
 
     def _extra_state(self) -> dict[str, Any]:

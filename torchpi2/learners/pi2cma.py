@@ -29,5 +29,7 @@ class PI2CMA(CovarianceLearner, PI2):
         delta, metrics = self.mean_update(c, P)
         n = P.shape[-1]
         remaining = torch.arange(n, 0, -1, dtype=P.dtype, device=P.device)  # N - i
-        metrics.update(self.adapt(noise, P @ remaining / remaining.sum()))
+        a = (remaining[:, None] * self.dmp.kernels).sqrt()  # [T, p]
+        A = torch.einsum("tj,tl,rkt->rkjl", a, a, P) / (a.mT @ a)  # [R, K, p, p]
+        metrics.update(self.adapt(noise, A))
         return delta, metrics

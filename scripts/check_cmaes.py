@@ -1,0 +1,142 @@
+"""Check torchpi2's ``cmaes`` against pycma, the reference CMA-ES.
+
+    python scripts/check_cmaes.py                  # sphere and Rosenbrock, 10 and 50 dimensions
+    python scripts/check_cmaes.py --dims 10 --functions sphere
+
+For each function and dimension n: evaluations until the best f of a population first reaches
+1e-8, for 10 seeds of pycma (``import cma``; default population 4 + ⌊3 ln n⌋, positive
+recombination weights only, ``CMA_active=False``, as Hansen's tutorial; pass ``--active`` for
+pycma's default active CMA) and for 10 runs of ``torchpi2.learners.CMAES`` learned as one batch
+with the same population, start and initial step size. Prints the medians and their ratio; the
+goal is a ratio within ±20 %. The start is x₀ = 1 for the sphere and 0 for Rosenbrock, σ₀ = 0.5.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from torchpi2.dmp import DMP
+from torchpi2.learners import CMAES
+
+TARGET = 1e-8
+
+
+def sphere(x: Tensor) -> Tensor:
+    """f(x) = Σ x_i², ``[..., n] -> [...]``."""
+    return x.square().sum(-1)
+
+
+def rosenbrock(x: Tensor) -> Tensor:
+    """f(x) = Σ 100 (x_{i+1} − x_i²)² + (1 − x_i)², ``[..., n] -> [...]``."""
+    a, b = x[..., :-1], x[..., 1:]
+    return (100 * (b - a.square()).square() + (1 - a).square()).sum(-1)
+
+
+FUNCTIONS: dict[str, tuple[Callable[[Tensor], Tensor], float]] = {
+    "sphere": (sphere, 1.0),
+    "rosenbrock": (rosenbrock, 0.0),
+}
+"""name → (function, every coordinate of the start x₀)."""
+
+
+def population(n: int) -> int:
+    """The default population λ = 4 + ⌊3 ln n⌋ (pycma's and the tutorial's)."""
+    return 4 + int(3 * math.log(n))
+
+
+def torch_evaluations(
+    name: str, n: int, runs: int = 10, seed: int = 0, max_evals: int = 100_000
+) -> np.ndarray:
+    """Evaluations of torchpi2's CMAES (``runs`` runs as one batch) until f ≤ 1e-8 (inf if not
+    within ``max_evals``), ``[runs]``. θ is one DOF of ``n`` basis functions; the roll-out is
+    one time step whose cost is f(θ + ε)."""
+    fn, start = FUNCTIONS[name]
+    dmp = DMP([0.0], [1.0], duration=0.01, dt=0.01, n_basis=n)
+    theta = torch.full((runs, 1, n), start, dtype=torch.float64)
+    lam = population(n)
+    learner = CMAES(dmp, theta, rollouts=lam, noise_std=0.5)
+    gen = torch.Generator().manual_seed(seed)
+    evals = np.full(runs, np.inf)
+    while np.isinf(evals).any() and learner.rollouts_done < max_evals:
+        ask = learner.ask(gen)
+        f = fn(ask.params[:, :, 0, 0])  # [R, K]
+        done = learner.rollouts_done + lam
+        hit = (f.min(1).values <= TARGET).numpy() & np.isinf(evals)
+        evals[hit] = done
+        learner.tell(ask, f[..., None])
+    return evals
+
+
+def pycma_evaluations(
+    name: str, n: int, seeds: int = 10, active: bool = False, max_evals: int = 100_000
+) -> np.ndarray:
+    """Evaluations of pycma until f ≤ 1e-8 (inf if it stops before), one per seed 1…seeds."""
+    import cma
+
+    fn, start = FUNCTIONS[name]
+    evals = np.full(seeds, np.inf)
+    for s in range(seeds):
+        options = {
+            "seed": s + 1,
+            "ftarget": TARGET,
+            "maxfevals": max_evals,
+            "verbose": -9,
+            "CMA_active": active,
+            "tolfun": 0,
+            "tolfunhist": 0,
+            "tolx": 0,
+        }
+        es = cma.CMAEvolutionStrategy(n * [start], 0.5, options)
+        while not es.stop():
+            xs = es.ask()
+            fs = fn(torch.as_tensor(np.array(xs))).tolist()
+            es.tell(xs, fs)
+            if min(fs) <= TARGET:
+                evals[s] = es.countevals
+                break
+    return evals
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dims", type=int, nargs="+", default=[10, 50])
+    parser.add_argument("--functions", nargs="+", choices=list(FUNCTIONS), default=list(FUNCTIONS))
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--active", action="store_true", help="pycma with active CMA (default)")
+    args = parser.parse_args()
+    print(
+        "| function | n | λ | pycma median (min–max) | torchpi2 median (min–max) | ratio "
+        "| failures pycma / torchpi2 | time pycma / torchpi2 |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for name in args.functions:
+        for n in args.dims:
+            start = time.perf_counter()
+            ref = pycma_evaluations(name, n, args.seeds, args.active)
+            middle = time.perf_counter()
+            ours = torch_evaluations(name, n, args.seeds)
+            end = time.perf_counter()
+
+            def cell(e: np.ndarray) -> str:
+                ok = e[np.isfinite(e)]
+                if ok.size == 0:
+                    return "—"
+                return f"{np.median(e):.0f} ({ok.min():.0f}–{ok.max():.0f})"
+
+            ratio = np.median(ours) / np.median(ref)
+            print(
+                f"| {name} | {n} | {population(n)} | {cell(ref)} | {cell(ours)} | {ratio:.3f} "
+                f"| {int(np.isinf(ref).sum())} / {int(np.isinf(ours).sum())} "
+                f"| {middle - start:.1f} s / {end - middle:.1f} s |"
+            )
+
+
+if __name__ == "__main__":
+    main()
