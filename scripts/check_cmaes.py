@@ -109,6 +109,7 @@ def main() -> None:
     parser.add_argument("--dims", type=int, nargs="+", default=[10, 50])
     parser.add_argument("--functions", nargs="+", choices=list(FUNCTIONS), default=list(FUNCTIONS))
     parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--max-evals", type=int, default=100_000, help="per run (inf beyond)")
     parser.add_argument("--active", action="store_true", help="pycma with active CMA (default)")
     args = parser.parse_args()
     print(
@@ -119,9 +120,9 @@ def main() -> None:
     for name in args.functions:
         for n in args.dims:
             start = time.perf_counter()
-            ref = pycma_evaluations(name, n, args.seeds, args.active)
+            ref = pycma_evaluations(name, n, args.seeds, args.active, args.max_evals)
             middle = time.perf_counter()
-            ours = torch_evaluations(name, n, args.seeds)
+            ours = torch_evaluations(name, n, args.seeds, max_evals=args.max_evals)
             end = time.perf_counter()
 
             def cell(e: np.ndarray) -> str:

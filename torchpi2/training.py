@@ -41,7 +41,8 @@ class TrainConfig:
     rollouts: int | None = None
     """Roll-outs per update; default: the task's."""
     noise: float | None = None
-    """Exploration std in θ units; default: the tuned table (torchpi2.defaults), else the task's."""
+    """Exploration std in θ units; default: the tuned table (torchpi2.defaults), else the
+    learner's initial std (pi2cma, pibb, cmaes), else the task's."""
     seed: int = 0
     """Seed of the one random generator of the job."""
     runs: int = 1
@@ -173,7 +174,9 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
         config,
         updates=task_cls.default_updates if config.updates is None else config.updates,
         rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
-        noise=table.get("noise", task_cls.default_noise) if config.noise is None else config.noise,
+        noise=table.get("noise", learner_cls.default_noise or task_cls.default_noise)
+        if config.noise is None
+        else config.noise,
         exploration=learner_cls.default_exploration
         if config.exploration is None
         else config.exploration,

@@ -121,6 +121,9 @@ class Learner(ABC):
     """True for learners that need the task's probability-like reward (``log_reward=``)."""
     default_exploration: ClassVar[str] = "active"
     """The exploration mode ``train.py`` uses when none is given."""
+    default_noise: ClassVar[float | None] = None
+    """Exploration std ``train.py`` uses for every task when none is given and none is tuned
+    (None: the task's)."""
 
     def __init__(
         self,

@@ -11,6 +11,7 @@ from torch import Tensor
 from torchpi2.dmp import DMP
 from torchpi2.learners.base import Exploration, Learner
 from torchpi2.learners.covariance import (
+    INITIAL_STD,
     check_adaptive,
     gaussian,
     spectrum_metrics,
@@ -40,6 +41,7 @@ class CMAES(Learner):
     min_rollouts: ClassVar[int] = 4
     supports_reuse: ClassVar[bool] = False
     default_exploration: ClassVar[str] = "constant"
+    default_noise: ClassVar[float | None] = INITIAL_STD
 
     def __init__(self, dmp: DMP, theta: Tensor, **kwargs: Any) -> None:
         super().__init__(dmp, theta, **check_adaptive(self.name, kwargs))
@@ -67,6 +69,12 @@ class CMAES(Learner):
         self.p_sigma = torch.zeros(r, n, **kw)
         self.p_c = torch.zeros(r, n, **kw)
         self.eigen_at = 0
+
+    def required_rollouts(self, dmp: DMP) -> tuple[int, str]:
+        del dmp
+        return self.min_rollouts, (
+            " (μ = ⌊K/2⌋ ≥ 2 parents for the recombination and the rank-μ update)"
+        )
 
     def current_std(self) -> Tensor:
         """``[d]`` root mean variance σ² diag(C) of each DOF, averaged over runs."""

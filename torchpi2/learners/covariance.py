@@ -22,6 +22,10 @@ from torch import Tensor
 from torchpi2.dmp import DMP
 from torchpi2.learners.base import Exploration, Learner
 
+INITIAL_STD = 300.0
+"""The adaptive learners' one setting: their initial exploration std in θ units, the same for
+every task (``experiments/adaptive.py`` measures it on via-point, reach and the arm)."""
+
 
 def weighted_covariance(samples: Tensor, weights: Tensor) -> Tensor:
     """Σ̂ = Σ_k P_k ε_k ε_kᵀ (about zero, the mean the samples were drawn around).
@@ -89,7 +93,8 @@ def spectrum_metrics(variances: Tensor) -> dict[str, float]:
 def check_adaptive(name: str, options: dict[str, Any]) -> dict[str, Any]:
     """The base-class options of a learner that adapts its own exploration, checked: the
     exploration must be ``"constant"`` (one draw per roll-out on every basis function) and
-    there is no annealing. Returns ``options`` with the exploration set."""
+    there is no annealing. Returns ``options`` with the exploration set and the noise std
+    defaulting to :data:`INITIAL_STD`."""
     mode = options.get("exploration", "constant")
     if mode != "constant":
         raise ValueError(
@@ -98,7 +103,7 @@ def check_adaptive(name: str, options: dict[str, Any]) -> dict[str, Any]:
         )
     if options.get("anneal_updates") is not None:
         raise ValueError(f"{name} adapts its own exploration; it cannot be annealed")
-    return {**options, "exploration": "constant"}
+    return {"noise_std": INITIAL_STD, **options, "exploration": "constant"}
 
 
 class CovarianceLearner(Learner):
@@ -119,6 +124,7 @@ class CovarianceLearner(Learner):
     """
 
     default_exploration: ClassVar[str] = "constant"
+    default_noise: ClassVar[float | None] = INITIAL_STD
     min_rollouts: ClassVar[int] = 3
     default_covariance_learning_rate: ClassVar[float] = 0.5
     default_min_std_fraction: ClassVar[float] = 0.01

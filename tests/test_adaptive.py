@@ -1,0 +1,216 @@
+"""PI²-CMA, PI^BB and CMA-ES: the shared covariance machinery, the reference checks, learning."""
+
+import importlib.util
+import math
+from pathlib import Path
+
+import pytest
+import torch
+from conftest import run_train
+
+from torchpi2 import Reach, ViaPoint
+from torchpi2.learners import CMAES, PI2, PI2CMA, PIBB
+from torchpi2.learners.covariance import INITIAL_STD, bound_eigenvalues, weighted_covariance
+from torchpi2.learners.pi2 import path_integral_weights
+from torchpi2.training import TrainConfig, build_learner, build_task, fill_defaults
+
+ROOT = Path(__file__).resolve().parents[1]
+ADAPTIVE = ("pi2cma", "pibb", "cmaes")
+
+
+def load_script(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def make(name, task, runs=5, seed=0, **overrides):
+    config = fill_defaults(TrainConfig(task=task, learner=name, runs=runs, seed=seed, **overrides))
+    task_obj = build_task(config)
+    gen = torch.Generator().manual_seed(seed)
+    return build_learner(config, task_obj, gen), task_obj, gen
+
+
+# ------------------------------------------------------------------ covariance machinery
+
+
+def test_weighted_covariance_and_eigenvalue_bounds():
+    eps = torch.tensor([[1.0, 2.0], [3.0, -1.0], [0.0, 5.0]], dtype=torch.float64)
+    w = torch.tensor([0.5, 0.3, 0.2], dtype=torch.float64)
+    expected = sum(wk * torch.outer(e, e) for wk, e in zip(w, eps, strict=True))
+    assert torch.allclose(weighted_covariance(eps, w), expected)
+    one_hot = weighted_covariance(eps, torch.tensor([0.0, 1.0, 0.0], dtype=torch.float64))
+    assert torch.allclose(one_hot, torch.outer(eps[1], eps[1]))
+    cov = torch.diag(torch.tensor([1e-6, 4.0, 100.0], dtype=torch.float64))
+    lo, hi = torch.tensor(0.01, dtype=torch.float64), torch.tensor(25.0, dtype=torch.float64)
+    bounded, factor, values = bound_eigenvalues(cov, lo, hi)
+    assert torch.allclose(values, torch.tensor([0.01, 4.0, 25.0], dtype=torch.float64))
+    assert torch.allclose(factor @ factor.T, bounded)
+
+
+def test_exploration_is_held_and_drawn_from_the_covariance():
+    task = ViaPoint()
+    learner = PIBB(task.dmp, task.initial_theta(), rollouts=8000, noise_std=10.0)
+    # A correlated covariance for the one DOF: the draws must reproduce it.
+    a = torch.randn(10, 10, generator=torch.Generator().manual_seed(3), dtype=torch.float64)
+    cov = a @ a.T + torch.eye(10, dtype=torch.float64)
+    learner.covariance, learner.factor, learner.variances = bound_eigenvalues(
+        cov[None, None], learner.min_variance, torch.tensor(1e9, dtype=torch.float64)
+    )
+    ask = learner.ask(torch.Generator().manual_seed(0))
+    assert ask.noise.shape == (1, 8000, task.dmp.n_steps, 1, 10)
+    assert torch.equal(ask.noise[:, :, 0], ask.noise[:, :, -1])  # held for the roll-out
+    eps = ask.noise[0, :, 0, 0]
+    empirical = eps.T @ eps / eps.shape[0]
+    assert (empirical - cov).norm() / cov.norm() < 0.05
+
+
+def test_pibb_update_by_hand():
+    task = Reach()
+    learner = PIBB(task.dmp, task.initial_theta(), rollouts=4, noise_std=20.0)
+    ask = learner.ask(torch.Generator().manual_seed(1))
+    q = task(ask.params)
+    totals = q.sum(-1)  # no control weight given: J = Σ_t q_t
+    P = path_integral_weights(totals[..., None])[..., 0]
+    eps = ask.noise[:, :, 0]
+    expected_theta = learner.theta + (P[..., None, None] * eps).sum(1)
+    sigma = learner.covariance.clone()
+    estimate = torch.einsum("rk,rkdi,rkdj->rdij", P, eps, eps)
+    learner.tell(ask, q)
+    assert torch.allclose(learner.theta, expected_theta, rtol=1e-12, atol=1e-9)
+    blended, _, _ = bound_eigenvalues(
+        0.5 * sigma + 0.5 * estimate, learner.min_variance, learner.max_variance
+    )
+    assert torch.allclose(learner.covariance, blended, rtol=1e-10, atol=1e-8)
+
+
+@pytest.mark.parametrize("reuse", [0, 5])
+def test_pi2cma_with_frozen_covariance_equals_pi2_with_constant_exploration(reuse):
+    task = Reach()  # has a control cost, so the projected costs matter
+    theta = task.initial_theta()
+    common = {
+        "rollouts": 15,
+        "noise_std": 20.0,
+        "control_weight": task.control_weight,
+        "reuse": reuse,
+    }
+    pi2 = PI2(task.dmp, theta, exploration="constant", **common)
+    frozen = PI2CMA(task.dmp, theta, covariance_learning_rate=0.0, **common)
+    gen_a, gen_b = torch.Generator().manual_seed(4), torch.Generator().manual_seed(4)
+    for _ in range(8):
+        pi2.step(task, gen_a)
+        frozen.step(task, gen_b)
+    assert torch.allclose(pi2.theta, frozen.theta, rtol=1e-12, atol=1e-10)
+    assert float((pi2.theta - theta).abs().max()) > 1.0  # both really learned
+    adapted = PI2CMA(task.dmp, theta, **common)
+    adapted.learn(task, 8, torch.Generator().manual_seed(4))
+    assert not torch.allclose(adapted.theta, pi2.theta)
+
+
+# ------------------------------------------------------------------ against pycma
+
+
+@pytest.mark.parametrize("function", ["sphere", "rosenbrock"])
+def test_cmaes_needs_as_many_evaluations_as_pycma(function):
+    pytest.importorskip("cma")
+    check = load_script("check_cmaes")
+    reference = check.pycma_evaluations(function, 10, seeds=10, max_evals=20_000)
+    ours = check.torch_evaluations(function, 10, runs=10, max_evals=20_000)
+    ratio = float(torch.tensor(ours).median() / torch.tensor(reference).median())
+    assert math.isfinite(ratio) and 0.8 <= ratio <= 1.2, (ours, reference)
+
+
+# ------------------------------------------------------------------ learning
+
+
+@pytest.mark.parametrize("name", ADAPTIVE)
+def test_viapoint_cost_falls_100x_within_10_updates(name):
+    # Defaults (initial std 300 for every task), 5 runs: measured 4-5 updates for the mean.
+    learner, task, gen = make(name, "viapoint")
+    costs = learner.learn(task, 10, gen)
+    assert float(costs[-1].mean()) < float(costs[0].mean()) / 100, costs[-1]
+
+
+@pytest.mark.parametrize("name", ADAPTIVE)
+def test_arm_10_cost_falls_100x_within_25_updates(name):
+    # The fastest tuned gradient learner needs 21 updates (315 roll-outs) on the 10-DOF arm.
+    learner, task, gen = make(name, "arm", task_options={"dof": 10})
+    costs = learner.learn(task, 25, gen)
+    assert float(costs[-1].mean()) < float(costs[0].mean()) / 100, costs[-1]
+
+
+@pytest.mark.parametrize("name", ADAPTIVE)
+def test_exploration_adapts_and_is_logged(name):
+    learner, task, gen = make(name, "viapoint", runs=2)
+    first = learner.step(task, gen)
+    for key in ("learner/std_max", "learner/std_min", "learner/condition"):
+        assert math.isfinite(first[key]) and first[key] > 0, key
+    for _ in range(30):
+        metrics = learner.step(task, gen)
+    assert metrics["learner/std_min"] < 0.5 * INITIAL_STD
+    assert metrics["learner/condition"] > 5
+    assert metrics["charts/noise_std"] < first["charts/noise_std"]
+
+
+@pytest.mark.parametrize("name", ADAPTIVE)
+def test_state_dict_round_trip_continues_identically(name):
+    a, task, gen_a = make(name, "reach", runs=2, seed=3)
+    a.learn(task, 4, gen_a)
+    state, gen_state = a.state_dict(), gen_a.get_state()
+    b, _, gen_b = make(name, "reach", runs=2, seed=99)
+    b.load_state_dict(state)
+    gen_b.set_state(gen_state)
+    a.learn(task, 3, gen_a)
+    b.learn(task, 3, gen_b)
+    assert torch.equal(a.theta, b.theta)
+    extra = "covariance" if name != "cmaes" else "C"
+    assert torch.equal(getattr(a, extra), getattr(b, extra))
+
+
+# ------------------------------------------------------------------ bad input
+
+
+@pytest.mark.parametrize("cls", [PI2CMA, PIBB, CMAES])
+def test_bad_input_is_a_clear_error(cls):
+    task = ViaPoint()
+    theta = task.initial_theta()
+    with pytest.raises(ValueError, match="noise std must be positive"):
+        cls(task.dmp, theta, noise_std=0.0)
+    with pytest.raises(ValueError, match="noise std must be positive"):
+        cls(task.dmp, theta, noise_std=-5.0)
+    needed = 4 if cls is CMAES else 3
+    with pytest.raises(ValueError, match=f"needs at least {needed} roll-outs per update"):
+        cls(task.dmp, theta, rollouts=needed - 1)
+    with pytest.raises(ValueError, match="exploration 'constant'"):
+        cls(task.dmp, theta, exploration="active")
+    with pytest.raises(ValueError, match="cannot be annealed"):
+        cls(task.dmp, theta, anneal_updates=10)
+    assert cls(task.dmp, theta).noise_std.item() == INITIAL_STD
+
+
+def test_bad_covariance_options_and_reuse():
+    task = ViaPoint()
+    theta = task.initial_theta()
+    with pytest.raises(ValueError, match="covariance learning rate must be in"):
+        PIBB(task.dmp, theta, covariance_learning_rate=1.5)
+    with pytest.raises(ValueError, match="min std fraction must be in"):
+        PI2CMA(task.dmp, theta, min_std_fraction=0.0)
+    with pytest.raises(ValueError, match="cmaes does not support roll-out reuse"):
+        CMAES(task.dmp, theta, reuse=3)
+
+
+def test_train_cli_runs_and_refuses_too_few_rollouts(tmp_path):
+    ok = run_train(
+        "--learner", "pibb", "--updates", "3", "--logdir", str(tmp_path), "--no-progress"
+    )
+    assert ok.returncode == 0, ok.stderr
+    assert "pibb on viapoint" in ok.stdout
+    bad = run_train("--learner", "cmaes", "--rollouts", "3", "--logdir", str(tmp_path))
+    assert bad.returncode == 1
+    assert bad.stderr.strip().splitlines() == [
+        "error: learner 'cmaes': cmaes needs at least 4 roll-outs per update (μ = ⌊K/2⌋ ≥ 2 "
+        "parents for the recombination and the rank-μ update), got 3"
+    ]
+    bad = run_train("--learner", "pi2cma", "--exploration", "active", "--logdir", str(tmp_path))
+    assert bad.returncode == 1 and "exploration 'constant'" in bad.stderr
