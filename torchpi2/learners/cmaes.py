@@ -83,8 +83,8 @@ class CMAES(Learner):
 
     def ask(self, generator: torch.Generator) -> Exploration:
         """λ samples ε = σ B D z per run, the same at every time step."""
-        factor = self.sigma[:, None, None] * self.B * self.D[:, None, :]
-        eps = gaussian(factor, self.rollouts, generator)  # [R, K, n]
+        eps = gaussian(self.B * self.D[:, None, :], self.rollouts, generator)  # [R, K, n]
+        eps = eps * self.sigma[:, None, None]
         shape = (self.runs, self.rollouts, 1, self.dmp.dof, self.dmp.n_basis)
         noise = eps.reshape(shape).expand(-1, -1, self.dmp.n_steps, -1, -1)
         return Exploration(self.theta[:, None, None] + noise, noise)
@@ -105,14 +105,14 @@ class CMAES(Learner):
         p_c = (1 - self.c_c) * self.p_c + (h_sigma * self.path_c_scale)[:, None] * y_w
         lost = (1 - h_sigma) * self.c_c * (2 - self.c_c)  # [R]
         keep = (1 + self.c_1 * lost - self.c_1 - self.c_mu)[:, None, None]
-        rank_one = p_c[:, :, None] * p_c[:, None, :]
-        rank_mu = weighted_covariance(y, self.weights.expand(r, -1))
-        C = keep * self.C + self.c_1 * rank_one + self.c_mu * rank_mu
+        C = weighted_covariance(y, self.weights.expand(r, -1)).mul_(self.c_mu)  # rank μ
+        C.baddbmm_(p_c[:, :, None], p_c[:, None, :], alpha=self.c_1)  # rank one
+        C.addcmul_(keep, self.C)
         delta = (self.sigma[:, None] * y_w).reshape(self.theta.shape)
         self.sigma = self.sigma * torch.exp(self.c_sigma / self.d_sigma * (norm / self.chi_n - 1))
-        self.C, self.p_sigma, self.p_c = (C + C.mT) / 2, p_sigma, p_c
+        self.C, self.p_sigma, self.p_c = C, p_sigma, p_c
         if self.updates + 1 - self.eigen_at > self.eigen_gap:
-            values, self.B = torch.linalg.eigh(self.C)
+            values, self.B = torch.linalg.eigh(self.C)  # uses the lower triangle
             floor = values[:, -1:] / MAX_CONDITION
             self.D = torch.maximum(values, floor).sqrt()
             self.eigen_at = self.updates + 1

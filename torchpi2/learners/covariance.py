@@ -37,7 +37,7 @@ def weighted_covariance(samples: Tensor, weights: Tensor) -> Tensor:
     Returns:
         ``[..., n, n]``.
     """
-    return torch.einsum("...k,...ki,...kj->...ij", weights, samples, samples)
+    return (samples * weights[..., None]).mT @ samples
 
 
 def bound_eigenvalues(
@@ -74,7 +74,7 @@ def gaussian(factor: Tensor, draws: int, generator: torch.Generator) -> Tensor:
     z = torch.randn(
         (runs, draws, *rest, n), generator=generator, dtype=factor.dtype, device=factor.device
     )
-    return (factor[:, None] @ z[..., None])[..., 0]
+    return (z.movedim(1, -2) @ factor.mT).movedim(-2, 1)
 
 
 def spectrum_metrics(variances: Tensor) -> dict[str, float]:
