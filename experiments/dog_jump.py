@@ -48,14 +48,23 @@ PAPER_PROGRESS = "about 15 cm more forward progress"
 PAPER_ACROSS = "yes: the entire body comes to rest across"
 
 
-def learn(task: Dog, runs: int, seed: int, noise: float | None, track: bool = True) -> dict:
-    """``runs`` PI² runs with the task's defaults, learned as one batch.
+def learn(
+    task: Dog,
+    runs: int,
+    seed: int,
+    noise: float | None,
+    track: bool = True,
+    algorithm: str = "pi2",
+) -> dict:
+    """``runs`` runs of the learner ``algorithm`` (PI²) with its defaults, as one batch.
 
     Returns the config, the learner, noiseless costs ``[U + 1, R]``, trials after each update
     ``[U + 1]``, with ``track`` the jump distance of the noiseless θ ``[U + 1, R]``, and the time
     spent in the updates (ask, roll-outs, tell, noiseless evaluation) in seconds.
     """
-    config = fill_defaults(TrainConfig(task="dog", runs=runs, seed=seed, noise=noise))
+    config = fill_defaults(
+        TrainConfig(task="dog", learner=algorithm, runs=runs, seed=seed, noise=noise)
+    )
     gen = torch.Generator().manual_seed(seed)
     learner = build_learner(config, task, gen)
     trials, costs, distance, seconds = [0], [learner.evaluate(task)], [], 0.0
