@@ -23,12 +23,12 @@ import argparse
 from pathlib import Path
 
 from arm_table import run as run_arm
-from compare import Figure, rollouts_to
+from compare import Figure
 from compare import run as run_1dof
 from dog_jump import learn as learn_dog
-from dog_jump import mean_std, outcome
+from dog_jump import outcome
 
-from torchpi2.plots import learning_curves
+from torchpi2.report import markdown_table, mean_std, rollouts_to, save_curves
 
 LEARNERS = ("pi2", "pi2cma", "pibb", "cmaes")
 TASKS = ("viapoint", "reach", "arm:2", "arm:10", "arm:50", "dog")
@@ -58,26 +58,41 @@ def dog_table(runs: int, seed: int) -> str:
 
     task = Dog()
     seed_distance = float(task.evaluate_theta(task.initial_theta()[None])["distance"][0])
+    rows = []
+    for name in DOG_LEARNERS:
+        r = learn_dog(task, runs, seed, None, track=False, algorithm=name)
+        o = outcome(task, r["learner"].theta)
+        better = sum(d > seed_distance for d in o["distance"])
+        rows.append(
+            (
+                name,
+                f"{r['config'].noise_std:g}",
+                mean_std(o["distance"]),
+                f"{min(o['distance']):.3f}",
+                f"{better}/{runs}",
+                f"{sum(o['success'])}/{runs}",
+                f"{r['costs'][-1].mean():.0f} ± {r['costs'][-1].std():.0f}",
+                f"{r['seconds']:.1f} s",
+            )
+        )
+    header = (
+        "learner",
+        "initial std",
+        "distance after 100 trials [m]",
+        "worst run",
+        "runs better than the seed",
+        "front feet across, torso out",
+        "final cost",
+        "time",
+    )
     lines = [
         "### dog",
         "",
         f"{runs} runs per learner × 100 trials (10 roll-outs, then 5 kept + 5 new), seed {seed}; "
         f"`python experiments/adaptive.py --tasks dog`. Seed jump: {seed_distance:.3f} m.",
         "",
-        "| learner | initial std | distance after 100 trials [m] | worst run | runs better "
-        "than the seed | front feet across, torso out | final cost | time |",
-        "|---|---|---|---|---|---|---|---|",
+        *markdown_table(header, rows),
     ]
-    for name in DOG_LEARNERS:
-        r = learn_dog(task, runs, seed, None, track=False, algorithm=name)
-        o = outcome(task, r["learner"].theta)
-        better = sum(d > seed_distance for d in o["distance"])
-        lines.append(
-            f"| {name} | {r['config'].noise:g} | {mean_std(o['distance'])} "
-            f"| {min(o['distance']):.3f} | {better}/{runs} | {sum(o['success'])}/{runs} "
-            f"| {r['costs'][-1].mean():.0f} ± {r['costs'][-1].std():.0f} "
-            f"| {r['seconds']:.1f} s |"
-        )
     return "\n".join(lines) + "\n"
 
 
@@ -101,10 +116,41 @@ def main() -> None:
         results = {n: learn(n, task, args.runs, args.updates, args.seed) for n in args.learners}
         fastest, which, best = REFERENCE[task]
         title = f"{task}: {args.runs} runs, 15 roll-outs per update"
-        curves = {n: (r["rollouts"], r["costs"]) for n, r in results.items()}
         stem = f"adaptive_{task.replace(':', '_')}"
-        learning_curves(curves, title=title).savefig(out / f"{stem}.png", dpi=80)
-        learning_curves(curves, title=title, log_y=True).savefig(out / f"{stem}_log.png", dpi=80)
+        save_curves({n: r["curve"] for n, r in results.items()}, out / stem, title)
+        rows = []
+        for name, r in results.items():
+            rollouts, costs = r["curve"]
+            to_100 = rollouts_to(costs, rollouts, 100)
+            final = float(costs[-1].mean())
+            if fastest is None:
+                fast = "— (none reaches it)" if to_100 == "—" else "met (none reaches it)"
+            else:
+                fast = "met" if to_100 != "—" and int(to_100) <= fastest else "not met"
+            rows.append(
+                (
+                    name,
+                    f"{r['config'].noise_std:g}",
+                    rollouts_to(costs, rollouts, 10),
+                    to_100,
+                    f"{costs[0].mean():.4g}",
+                    f"{final:.4g} ± {costs[-1].std():.2g}",
+                    fast,
+                    "met" if final <= best else "not met",
+                    f"{r['seconds']:.1f} s",
+                )
+            )
+        header = (
+            "learner",
+            "initial std",
+            "roll-outs to 10× lower",
+            "to 100× lower",
+            "initial cost",
+            "final cost (mean ± std)",
+            "100× goal",
+            "final-cost goal",
+            "time",
+        )
         lines = [
             f"### {task}",
             "",
@@ -113,23 +159,8 @@ def main() -> None:
             f"within {fastest or '—'} roll-outs (fastest tuned gradient learner: {which}), "
             f"final cost ≤ {best:.4g} (PI²'s best).",
             "",
-            "| learner | initial std | roll-outs to 10× lower | to 100× lower | initial cost "
-            "| final cost (mean ± std) | 100× goal | final-cost goal | time |",
-            "|---|---|---|---|---|---|---|---|---|",
+            *markdown_table(header, rows),
         ]
-        for name, r in results.items():
-            costs, rollouts = r["costs"], r["rollouts"]
-            to_100 = rollouts_to(costs, rollouts, 100)
-            final = float(costs[-1].mean())
-            if fastest is None:
-                fast = "— (none reaches it)" if to_100 == "—" else "met (none reaches it)"
-            else:
-                fast = "met" if to_100 != "—" and int(to_100) <= fastest else "not met"
-            lines.append(
-                f"| {name} | {r['config'].noise:g} | {rollouts_to(costs, rollouts, 10)} "
-                f"| {to_100} | {costs[0].mean():.4g} | {final:.4g} ± {costs[-1].std():.2g} "
-                f"| {fast} | {'met' if final <= best else 'not met'} | {r['seconds']:.1f} s |"
-            )
         text = "\n".join(lines) + "\n"
         (out / f"{stem}.md").write_text(text)
         print(text, flush=True)

@@ -64,10 +64,10 @@ def torch_evaluations(
     learner = CMAES(dmp, theta, rollouts=lam, noise_std=0.5)
     gen = torch.Generator().manual_seed(seed)
     evals = np.full(runs, np.inf)
-    while np.isinf(evals).any() and learner.rollouts_done < max_evals:
+    while np.isinf(evals).any() and learner.total_rollouts < max_evals:
         ask = learner.ask(gen)
         f = fn(ask.params[:, :, 0, 0])  # [R, K]
-        done = learner.rollouts_done + lam
+        done = learner.total_rollouts + lam
         hit = (f.min(1).values <= TARGET).numpy() & np.isinf(evals)
         evals[hit] = done
         learner.tell(ask, f[..., None])

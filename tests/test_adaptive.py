@@ -9,10 +9,10 @@ import torch
 from conftest import run_train
 
 from torchpi2 import Reach, ViaPoint
+from torchpi2.jobs import TrainConfig, build
 from torchpi2.learners import CMAES, PI2, PI2CMA, PIBB
 from torchpi2.learners.covariance import INITIAL_STD, bound_eigenvalues, weighted_covariance
 from torchpi2.learners.pi2 import path_integral_weights
-from torchpi2.training import TrainConfig, build_learner, build_task, fill_defaults
 
 ROOT = Path(__file__).resolve().parents[1]
 ADAPTIVE = ("pi2cma", "pibb", "cmaes")
@@ -26,10 +26,8 @@ def load_script(name: str):
 
 
 def make(name, task, runs=5, seed=0, **overrides):
-    config = fill_defaults(TrainConfig(task=task, learner=name, runs=runs, seed=seed, **overrides))
-    task_obj = build_task(config)
-    gen = torch.Generator().manual_seed(seed)
-    return build_learner(config, task_obj, gen), task_obj, gen
+    job = build(TrainConfig(task=task, learner=name, runs=runs, seed=seed, **overrides))
+    return job.learner, job.task, job.generator
 
 
 # ------------------------------------------------------------------ covariance machinery
@@ -99,8 +97,8 @@ def test_pi2cma_with_frozen_covariance_equals_pi2_with_constant_exploration(reus
     frozen = PI2CMA(task.dmp, theta, covariance_learning_rate=0.0, **common)
     gen_a, gen_b = torch.Generator().manual_seed(4), torch.Generator().manual_seed(4)
     for _ in range(8):
-        pi2.step(task, gen_a)
-        frozen.step(task, gen_b)
+        pi2.update(task, gen_a)
+        frozen.update(task, gen_b)
     assert torch.allclose(pi2.theta, frozen.theta, rtol=1e-12, atol=1e-10)
     assert float((pi2.theta - theta).abs().max()) > 1.0  # both really learned
     adapted = PI2CMA(task.dmp, theta, **common)
@@ -128,26 +126,26 @@ def test_cmaes_needs_as_many_evaluations_as_pycma(function):
 def test_viapoint_cost_falls_100x_within_10_updates(name):
     # Defaults (initial std 300 for every task), 5 runs: measured 4-5 updates for the mean.
     learner, task, gen = make(name, "viapoint")
-    costs = learner.learn(task, 10, gen)
+    costs = learner.learn(task, 10, gen).costs
     assert float(costs[-1].mean()) < float(costs[0].mean()) / 100, costs[-1]
 
 
 @pytest.mark.parametrize("name", ADAPTIVE)
 def test_arm_10_cost_falls_100x_within_25_updates(name):
     # The fastest tuned gradient learner needs 21 updates (315 roll-outs) on the 10-DOF arm.
-    learner, task, gen = make(name, "arm", task_options={"dof": 10})
-    costs = learner.learn(task, 25, gen)
+    learner, task, gen = make(name, "arm", dof=10)
+    costs = learner.learn(task, 25, gen).costs
     assert float(costs[-1].mean()) < float(costs[0].mean()) / 100, costs[-1]
 
 
 @pytest.mark.parametrize("name", ADAPTIVE)
 def test_exploration_adapts_and_is_logged(name):
     learner, task, gen = make(name, "viapoint", runs=2)
-    first = learner.step(task, gen)
+    first = learner.update(task, gen)
     for key in ("learner/std_max", "learner/std_min", "learner/condition"):
         assert math.isfinite(first[key]) and first[key] > 0, key
     for _ in range(30):
-        metrics = learner.step(task, gen)
+        metrics = learner.update(task, gen)
     assert metrics["learner/std_min"] < 0.5 * INITIAL_STD
     assert metrics["learner/condition"] > 5
     assert metrics["charts/noise_std"] < first["charts/noise_std"]

@@ -8,16 +8,15 @@ import pytest
 import torch
 from conftest import pi2_for
 
-from torchpi2 import TASKS, quadruped
-from torchpi2.kinematics import KinematicChain, inverse_kinematics
-from torchpi2.physics import URDF_PATH
+from torchpi2 import TASKS
+from torchpi2.robots import KinematicChain, inverse_kinematics, quadruped
+from torchpi2.robots.quadruped import URDF_PATH
 from torchpi2.tasks.base import THETA_SCALE
-from torchpi2.tasks.dog import (
+from torchpi2.tasks.dog import Dog, jump_cost
+from torchpi2.tasks.dog_seed import (
     FRONT_KEYFRAMES,
     HIND_KEYFRAMES,
     REACH,
-    Dog,
-    jump_cost,
     seed_behaviour,
     seed_foot_targets,
 )
@@ -173,7 +172,7 @@ def test_falling_into_the_gap_costs_more_than_the_seed(task):
     # tumbles (roll and yaw costs); measured cost 8.2e4 against 9.2e3 across the 14 cm gap.
     wide = Dog(gap=0.2)
     theta = wide.initial_theta()[None]
-    out = wide.simulate(wide.rollout(theta))
+    out = wide.simulate(wide.rollout(theta).position)
     o = wide.outcome(out)
     assert bool(o["fell"]) and int(o["feet_in_gap"]) == 4 and not bool(o["success"])
     assert out["nose_pos"][-1, 0] < wide.gap
@@ -184,8 +183,8 @@ def test_falling_into_the_gap_costs_more_than_the_seed(task):
 def test_short_pi2_run_improves_the_jump(task):
     learner, gen = pi2_for(task, runs=4)
     theta = learner.theta.clone()
-    costs = learner.learn(task, 6, gen)  # 10 + 5 × 5 = 35 trials
-    assert learner.rollouts_done == 35
+    costs = learner.learn(task, 6, gen).costs  # 10 + 5 × 5 = 35 trials
+    assert learner.total_rollouts == 35
     # Measured on seeds 0-2: cost × 0.87-0.91, distance + 2.0-2.9 cm on average.
     assert costs[-1].mean() < 0.95 * costs[0].mean()
     before = task.evaluate_theta(theta)["distance"]
@@ -230,5 +229,5 @@ def test_train_cli_runs_the_dog_task(tmp_path, train_cli):
     assert "pi2 on dog: cost" in out.stdout
     (run_dir,) = tmp_path.iterdir()
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["rollouts"] == [0, 10, 15]  # 10 first, then 5 new with 5 reused
+    assert summary["total_rollouts"] == [0, 10, 15]  # 10 first, then 5 new with 5 reused
     assert len(summary["costs"]) == 3 and summary["initial_cost"] > 0

@@ -1,6 +1,13 @@
 """Learners: PI² and the paper's comparison algorithms, on one ask/tell base class."""
 
-from torchpi2.learners.base import Exploration, Learner, NonFiniteCostError, UpdateError
+from torchpi2.learners.base import (
+    Callback,
+    Exploration,
+    History,
+    Learner,
+    NonFiniteCostError,
+    UpdateError,
+)
 from torchpi2.learners.cmaes import CMAES
 from torchpi2.learners.covariance import CovarianceLearner
 from torchpi2.learners.enac import ENAC
@@ -25,9 +32,11 @@ __all__ = [
     "PI2",
     "PI2CMA",
     "PIBB",
+    "Callback",
     "CovarianceLearner",
     "Exploration",
     "GradientLearner",
+    "History",
     "Learner",
     "NonFiniteCostError",
     "PoWER",

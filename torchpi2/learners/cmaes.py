@@ -41,7 +41,7 @@ class CMAES(Learner):
     min_rollouts: ClassVar[int] = 4
     supports_reuse: ClassVar[bool] = False
     default_exploration: ClassVar[str] = "constant"
-    default_noise: ClassVar[float | None] = INITIAL_STD
+    default_noise_std: ClassVar[float | None] = INITIAL_STD
 
     def __init__(self, dmp: DMP, theta: Tensor, **kwargs: Any) -> None:
         super().__init__(dmp, theta, **check_adaptive(self.name, kwargs))
@@ -90,10 +90,10 @@ class CMAES(Learner):
         return Exploration(self.theta[:, None, None] + noise, noise)
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+        self, noise: Tensor, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
         r, n = self.runs, self.C.shape[-1]
-        best = step_costs.sum(-1).argsort(dim=1)[:, : self.mu]  # [R, μ]
+        best = immediate.sum(-1).argsort(dim=1)[:, : self.mu]  # [R, μ]
         y = noise[:, :, 0].reshape(r, -1, n) / self.sigma[:, None, None]  # [R, K, n]
         y = y.gather(1, best[..., None].expand(-1, -1, n))  # [R, μ, n], best first
         y_w = self.weights @ y  # [R, n]

@@ -124,7 +124,7 @@ class CovarianceLearner(Learner):
     """
 
     default_exploration: ClassVar[str] = "constant"
-    default_noise: ClassVar[float | None] = INITIAL_STD
+    default_noise_std: ClassVar[float | None] = INITIAL_STD
     min_rollouts: ClassVar[int] = 3
     default_covariance_learning_rate: ClassVar[float] = 0.5
     default_min_std_fraction: ClassVar[float] = 0.01

@@ -23,7 +23,7 @@ class PI2CMA(CovarianceLearner, PI2):
     name: ClassVar[str] = "pi2cma"
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+        self, noise: Tensor, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
         c, P = self.probabilities(noise, costs)  # P [R, K, T]
         delta, metrics = self.mean_update(c, P)

@@ -21,9 +21,9 @@ class PIBB(CovarianceLearner):
     name: ClassVar[str] = "pibb"
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, step_costs: Tensor
+        self, noise: Tensor, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
-        P = path_integral_weights(step_costs.sum(-1, keepdim=True), H)[..., 0]  # [R, K]
+        P = path_integral_weights(immediate.sum(-1, keepdim=True), H)[..., 0]  # [R, K]
         delta = (P[..., None, None] * noise[:, :, 0]).sum(1)  # [R, d, p]
         metrics = {"learner/weight_entropy": weight_entropy(P)}
         metrics.update(self.adapt(noise, P))

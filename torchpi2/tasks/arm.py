@@ -29,7 +29,9 @@ from typing import TYPE_CHECKING, ClassVar
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import DMP, Rollout
+from torchpi2.dmp import DMP, Trajectory
+from torchpi2.robots.kinematics import KinematicChain
+from torchpi2.robots.urdf import URDFError, urdf_file
 from torchpi2.tasks.base import Task, theta_weight
 
 if TYPE_CHECKING:
@@ -37,18 +39,13 @@ if TYPE_CHECKING:
 
     from matplotlib.figure import Figure
 
-    from torchpi2.kinematics import KinematicChain
-
-URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
-"""The repository's (and an editable install's) ``urdf/`` folder, beside ``torchpi2/``."""
-
 DEFAULT_DOF = 2
 """DOFs of the arm when neither ``dof`` nor ``urdf`` is given."""
 
 
 def arm_urdf_path(dof: int) -> Path:
-    """``urdf/planar_arm_{dof}.urdf`` of the repository, whatever the working directory."""
-    return URDF_DIR / f"planar_arm_{dof}.urdf"
+    """The shipped ``urdf/planar_arm_{dof}.urdf``, whatever the working directory."""
+    return urdf_file(f"planar_arm_{dof}.urdf")
 
 
 def semicircle_goal(dof: int) -> list[float]:
@@ -93,13 +90,13 @@ class Arm(Task):
 
     Raises:
         ValueError: ``dof`` and ``urdf`` disagree, ``dof`` is not a positive integer, or the
-            URDF is not usable (:class:`~torchpi2.kinematics.URDFError`, naming the file: missing,
+            URDF is not usable (:class:`~torchpi2.robots.urdf.URDFError`, naming the file: missing,
             malformed, no ``end_effector`` link, movable joints that do not move it).
     """
 
     name: ClassVar[str] = "arm"
-    default_noise: ClassVar[float] = 10.0
-    """One value for every d (chosen by the sweep of ``scripts/benchmark_arm.py --sweep``: the
+    default_noise_std: ClassVar[float] = 10.0
+    """One value for every d (chosen by ``experiments/arm_noise_sweep.py``: the
     lowest cost after 1000 updates for 2, 10 and 50 DOFs; 20 converges about twice as fast to a
     15-20 % higher cost)."""
     default_updates: ClassVar[int] = 1000
@@ -121,9 +118,6 @@ class Arm(Task):
         dtype: torch.dtype = torch.float64,
         device: torch.device | str = "cpu",
     ) -> None:
-        # Imported here: pytorch-kinematics and yourdfpy add a second to `import torchpi2`.
-        from torchpi2.kinematics import KinematicChain, URDFError
-
         if dof is not None and (isinstance(dof, bool) or not isinstance(dof, int) or dof < 1):
             raise ValueError(f"dof must be a positive integer, got {dof!r}")
         if urdf is None:
@@ -164,7 +158,7 @@ class Arm(Task):
         if self.via.shape != (2,):
             raise ValueError(f"via must be a point (x, y), got {via!r}")
         self.via_time, self.via_weight = float(via_time), float(via_weight)
-        self.via_index = self.step_index(via_time)
+        self.via_index = self.time_index(via_time)
         self.acceleration_weight = float(acceleration_weight)
         self.theta_penalty = float(theta_penalty)
         rank = torch.arange(d, 0, -1, **kw)  # d + 1 - i for i = 1..d
@@ -185,8 +179,6 @@ class Arm(Task):
     @cached_property
     def link_chain(self) -> KinematicChain:
         """Chain with every link from the root to the end-effector as a frame (for drawing)."""
-        from torchpi2.kinematics import KinematicChain
-
         return KinematicChain(
             self.urdf_path, self.links, dtype=self.chain.dtype, device=self.chain.device
         )
@@ -198,10 +190,10 @@ class Arm(Task):
 
     # ------------------------------------------------------------------------ cost
 
-    def cost(self, rollout: Rollout) -> Tensor:
-        acc = rollout.acceleration.square()  # [..., T, d]
+    def cost(self, trajectory: Trajectory) -> Tensor:
+        acc = trajectory.acceleration.square()  # [..., T, d]
         q = self.acceleration_weight * (acc * self.dof_weight).sum(-1)  # [..., T]
-        x = self.end_effector(rollout.position[..., self.via_index, :])  # [..., 2]
+        x = self.end_effector(trajectory.position[..., self.via_index, :])  # [..., 2]
         miss = (x - self.via).square().sum(-1)
         return q + self.via_weight * miss[..., None] * self._via_step
 
@@ -216,7 +208,7 @@ class Arm(Task):
             "via_time": self.via_time,
         }
 
-    def figure(self, rollouts: Mapping[str, Rollout]) -> Figure:
+    def figure(self, trajectories: Mapping[str, Trajectory]) -> Figure:
         """End-effector paths of the roll-outs (``[T, d]`` each) with G, and a stroboscopic
         sketch of the arm along the last one (as Figure 3b,d,f)."""
         from torchpi2.plots import arm_paths
@@ -225,7 +217,7 @@ class Arm(Task):
         with torch.no_grad():
             arms = {
                 label: self.link_positions(torch.cat([start, r.position.detach()]))
-                for label, r in rollouts.items()
+                for label, r in trajectories.items()
             }
         return arm_paths(
             {label: a[:, -1] for label, a in arms.items()},
