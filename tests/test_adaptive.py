@@ -111,6 +111,8 @@ def test_pi2cma_with_frozen_covariance_equals_pi2_with_constant_exploration(reus
 
 @pytest.mark.parametrize("function", ["sphere", "rosenbrock"])
 def test_cmaes_needs_as_many_evaluations_as_pycma(function):
+    # pycma with CMA_active=False (the tutorial's positive recombination weights), 10-D, same
+    # start, step size and population; measured ratios 0.95 (sphere) and 1.03 (Rosenbrock).
     pytest.importorskip("cma")
     check = load_script("check_cmaes")
     reference = check.pycma_evaluations(function, 10, seeds=10, max_evals=20_000)
