@@ -1,8 +1,8 @@
 """Exploration from an adapted covariance: the machinery PI²-CMA, PI^BB and CMA-ES share.
 
 - :func:`weighted_covariance`: Σ̂ = Σ_k P_k ε_k ε_kᵀ of probability-weighted samples;
-- :func:`bound_eigenvalues`: a covariance with its eigenvalues raised to a lower bound, and a
-  factor A with A Aᵀ = Σ to sample from;
+- :func:`bound_eigenvalues`: a covariance with its eigenvalues clamped to bounds, and a factor A
+  with A Aᵀ = Σ to sample from;
 - :func:`gaussian`: ε = A z, z ~ N(0, I), batched;
 - :func:`spectrum_metrics`: the largest and smallest std and the condition number, for logging;
 - :func:`check_adaptive`: the base-class options such a learner accepts;
@@ -111,8 +111,10 @@ class CovarianceLearner(Learner):
 
     Σ_d starts at σ_d² I (``noise_std``, the one setting to choose). After each update, from the
     subclass's per-roll-out weights P_k: Σ_d ← (1 − λ) Σ_d + λ Σ_k P_k ε_k,d ε_k,dᵀ with the
-    covariance learning rate λ, then every eigenvalue is raised to at least (``min_std_fraction``
-    σ_d)², so exploration never collapses. ``covariance_learning_rate = 0`` freezes Σ.
+    covariance learning rate λ, then every eigenvalue is clamped to [(``min_std_fraction`` σ_d)²,
+    (``max_std_fraction`` σ_d)²]: exploration never collapses, and never inflates along directions
+    the cost ignores (a weighted estimate from a few effective roll-outs overestimates its largest
+    eigenvalue, which repeated updates compound). ``covariance_learning_rate = 0`` freezes Σ.
 
     Args:
         dmp, theta, **kwargs: as :class:`~torchpi2.learners.base.Learner`; ``exploration`` must
@@ -121,6 +123,7 @@ class CovarianceLearner(Learner):
         covariance_learning_rate: λ in [0, 1].
         min_std_fraction: lower bound on the std along any direction, as a fraction of the
             initial std, in (0, 1].
+        max_std_fraction: upper bound on it, at least 1.
     """
 
     default_exploration: ClassVar[str] = "constant"
@@ -188,7 +191,9 @@ class CovarianceLearner(Learner):
         Args:
             noise: ``[R, K, T, d, p]`` ε relative to the θ they were drawn around (held, so the
                 first time step is used).
-            weights: ``[R, K]`` probability of each roll-out.
+            weights: ``[R, K]`` probability of each roll-out, or ``[R, K, p, p]`` one per roll-out
+                and covariance entry (Σ̂_jl = Σ_k P_k,jl ε_k,j ε_k,l, for PI²-CMA's temporal
+                average).
 
         Returns:
             ``learner/`` metrics of the new covariance.

@@ -14,10 +14,14 @@ from torchpi2.learners.pi2 import PI2
 class PI2CMA(CovarianceLearner, PI2):
     """PI²'s mean update (Table 2: per time step, then the time average of eq. 38) from
     exploration ε_d ~ N(0, Σ_d) held for the roll-out, and Σ re-estimated from the same
-    probabilities: Σ̂_d = Σ_i (N − i) Σ_k P_k,i ε_k,d ε_k,dᵀ / Σ_i (N − i) (ε is the same at every
-    step, so this is the estimate under the time-averaged weights), blended and bounded as in
-    :class:`~torchpi2.learners.covariance.CovarianceLearner`. With the covariance learning rate
-    0 it is PI² with ``"constant"`` exploration of std σ.
+    probabilities, averaged over time as the mean is (eq. 38 weights step i of basis function j by
+    (N − i) w_j,i; entry (j, l) here by (N − i) √(w_j,i w_l,i)):
+
+        [Σ̂_d]_jl = Σ_i (N − i) √(w_j,i w_l,i) Σ_k P_k,i ε_k,dj ε_k,dl / Σ_i (N − i) √(w_j,i w_l,i),
+
+    so each basis function's variance comes from the probabilities of the steps where it acts;
+    then blended and bounded as in :class:`~torchpi2.learners.covariance.CovarianceLearner`.
+    With the covariance learning rate 0 it is PI² with ``"constant"`` exploration of std σ.
     """
 
     name: ClassVar[str] = "pi2cma"
