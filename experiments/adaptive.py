@@ -107,6 +107,7 @@ def main() -> None:
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    runs_flag = "" if args.runs == 10 else f" --runs {args.runs}"
     for task in args.tasks:
         if task == "dog":
             text = dog_table(args.runs, args.seed)
@@ -155,7 +156,8 @@ def main() -> None:
             f"### {task}",
             "",
             f"{args.runs} runs per learner, {args.updates} updates × 15 roll-outs, seed "
-            f"{args.seed}; `python experiments/adaptive.py --tasks {task}`. Goals: 100× lower "
+            f"{args.seed}; `python experiments/adaptive.py --tasks {task}{runs_flag}`. Goals: 100× "
+            "lower "
             f"within {fastest or '—'} roll-outs (fastest tuned gradient learner: {which}), "
             f"final cost ≤ {best:.4g} (PI²'s best).",
             "",
