@@ -1,5 +1,6 @@
 """Learners: PI² and the paper's comparison algorithms, on one ask/tell base class."""
 
+from torchpi2.learners.backprop import Backprop
 from torchpi2.learners.base import (
     Callback,
     Exploration,
@@ -20,7 +21,8 @@ from torchpi2.learners.power import PoWER
 from torchpi2.learners.reinforce import Reinforce
 
 LEARNERS: dict[str, type[Learner]] = {
-    cls.name: cls for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER, PI2CMA, PIBB, CMAES)
+    cls.name: cls
+    for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER, Backprop, PI2CMA, PIBB, CMAES)
 }
 """Learner classes by their ``--learner`` name."""
 
@@ -32,6 +34,7 @@ __all__ = [
     "PI2",
     "PI2CMA",
     "PIBB",
+    "Backprop",
     "Callback",
     "CovarianceLearner",
     "Exploration",
