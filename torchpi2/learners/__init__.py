@@ -21,8 +21,7 @@ from torchpi2.learners.power import PoWER
 from torchpi2.learners.reinforce import Reinforce
 
 LEARNERS: dict[str, type[Learner]] = {
-    cls.name: cls
-    for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER, Backprop, PI2CMA, PIBB, CMAES)
+    cls.name: cls for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER, Backprop, PI2CMA, PIBB, CMAES)
 }
 """Learner classes by their ``--learner`` name."""
 
