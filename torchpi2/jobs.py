@@ -443,7 +443,7 @@ def build(config: TrainConfig, task: Task | None = None) -> Job:
             task.dmp,
             theta + config.init_std * perturbation,
             rollouts=config.rollouts,
-            noise_std=config.noise_std,
+            noise_std=None if config.noise_std is None else task.exploration_std(config.noise_std),
             control_weight=task.control_weight,
             exploration=config.exploration,
             anneal_updates=config.updates if config.anneal else None,

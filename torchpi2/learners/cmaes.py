@@ -45,6 +45,11 @@ class CMAES(Learner):
 
     def __init__(self, dmp: DMP, theta: Tensor, **kwargs: Any) -> None:
         super().__init__(dmp, theta, **check_adaptive(self.name, kwargs))
+        if self.noise_std.dim() == 2:
+            raise ValueError(
+                "cmaes samples θ from one N(θ, σ² C) per roll-out; it takes a std per DOF, not a "
+                "per-step std [T, d] (this task's exploration window)"
+            )
         n, lam = dmp.dof * dmp.n_basis, self.rollouts
         self.mu = lam // 2
         w = math.log((lam + 1) / 2) - torch.arange(1, self.mu + 1, dtype=dmp.dtype).log()

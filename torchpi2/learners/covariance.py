@@ -144,6 +144,12 @@ class CovarianceLearner(Learner):
         **kwargs: Any,
     ) -> None:
         super().__init__(dmp, theta, **check_adaptive(self.name, kwargs))
+        if self.noise_std.dim() == 2:
+            # A per-step std [T, d] (a task that explores only where it matters): one draw per
+            # roll-out cannot follow a time window, so each DOF starts at its largest std; a
+            # DOF never explored keeps a zero covariance.
+            self.noise_std = self.noise_std.max(0).values
+        self.explored = self.noise_std > 0  # [d]
         rate = (
             self.default_covariance_learning_rate
             if covariance_learning_rate is None
@@ -208,7 +214,7 @@ class CovarianceLearner(Learner):
             blended = (1 - rate) * self.covariance + rate * estimate
             bounded = bound_eigenvalues(blended, self.min_variance, self.max_variance)
             self.covariance, self.factor, self.variances = bounded
-        return spectrum_metrics(self.variances)
+        return spectrum_metrics(self.variances[:, self.explored])
 
     def hparams(self) -> dict[str, float | int | str]:
         return {
