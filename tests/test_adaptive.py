@@ -9,6 +9,7 @@ import torch
 from conftest import run_train
 
 from torchpi2 import Reach, ViaPoint
+from torchpi2.dmp import DMP
 from torchpi2.jobs import TrainConfig, build
 from torchpi2.learners import CMAES, PI2, PI2CMA, PIBB
 from torchpi2.learners.covariance import INITIAL_STD, bound_eigenvalues, weighted_covariance
@@ -214,3 +215,18 @@ def test_train_cli_runs_and_refuses_too_few_rollouts(tmp_path):
     ]
     bad = run_train("--learner", "pi2cma", "--exploration", "active", "--logdir", str(tmp_path))
     assert bad.returncode == 1 and "exploration 'constant'" in bad.stderr
+
+
+def test_per_step_std_starts_each_dof_at_its_largest_and_cmaes_refuses_it():
+    # A task exploring only in a window gives a per-step std [T, d] (the dog): one draw per
+    # roll-out cannot follow it, so each DOF starts at its largest std; a zero DOF stays still.
+    dmp = DMP([0.0, 0.0], [1.0, 1.0])
+    std = torch.zeros(dmp.n_steps, 2, dtype=torch.float64)
+    std[10:20, 0] = 50.0
+    theta = dmp.fit_minimum_jerk()
+    learner = PIBB(dmp, theta, noise_std=std)
+    assert learner.noise_std.tolist() == [50.0, 0.0]
+    ask = learner.ask(torch.Generator().manual_seed(0))
+    assert bool((ask.noise[..., 1, :] == 0).all()) and bool(ask.noise[..., 0, :].abs().gt(0).all())
+    with pytest.raises(ValueError, match="not a per-step std"):
+        CMAES(dmp, theta, noise_std=std)
