@@ -1,82 +1,59 @@
-"""Sweep exploration noise (and the learning rate) per learner and task, as the paper did.
+"""Tune every learner on a task with the comparison protocol (``torchpi2/protocol.py``).
 
 "Exploration noise and, when applicable, learning rates were tuned for every individual
-algorithm to achieve the best possible numerically stable performance" (Section 5). Each setting
-runs R seeded runs at once; its score is the mean over runs and updates of log10(noiseless cost),
-the area under the log learning curve, so it rewards learning fast and ending low. A setting whose
-cost becomes NaN/inf or ends above its start is "unstable" and cannot win. PI² is only ever tuned
-in its noise.
+algorithm to achieve the best possible numerically stable performance" (Section 5). Every
+learner gets the same roll-out budget, the same seeds and the same knobs (noise std on a log grid
+over three decades, annealing on/off, reuse k ∈ {0, K/3, K/2} for PI² and PoWER, learning rates
+in 2× steps for the gradient learners); the selection rule is the lowest mean final cost after the
+budget among stable settings, and the fastest setting to 100× below the start is reported beside
+it. Then each chosen setting is confirmed with 10 runs from seed 0 while its main knob (noise std
+for PI² and PoWER, learning rate for the gradient learners) is scaled 1/10 … 10× (robustness).
 
-    python experiments/tune.py --task viapoint                # all learners
-    python experiments/tune.py --task reach --learners pi2 enac --updates 500
-    python experiments/tune.py --task arm --dof 10 --learners reinforce gpomdp enac \
-        --noises 2 5 10 20 --rates 1e-3 1e-2 1e-1 1 10 --enac-rates 1e-6 1e-5 1e-4 1e-3 1e-2
+    python experiments/tune.py --task viapoint                  # all exploring learners
+    python experiments/tune.py --task reach
+    python experiments/tune.py --task arm --dof 10 --budget 3000 # a smaller search budget
 
-Writes ``experiments/results/tuning_{task}.md`` (``tuning_{task}_{dof}.md`` with ``--dof``; every
-setting, best first) and prints the best setting per learner, to be copied into
-``torchpi2/defaults.py`` (per-DOF rows are keyed ``"{task}:{dof}"``). ``--noises``, ``--rates``
-(REINFORCE, GPOMDP) and ``--enac-rates`` replace the default grids, e.g. to fit a costly task.
+Writes to ``experiments/results/``: ``protocol_{label}.md`` (chosen settings with both criteria,
+the robustness table, every setting tried), ``protocol_{label}.json`` (the chosen rows, in the
+format of ``torchpi2/defaults.py``), ``robustness_{label}.png`` and TensorBoard logs under
+``results/tb/protocol_{label}/``; prints the wall time. ``{label}`` is the task, ``arm_{d}``
+for the arm.
 """
 
 from __future__ import annotations
 
 import argparse
-import itertools
-import math
+import json
 import shlex
 import sys
 import time
 from pathlib import Path
 
-import torch
+import matplotlib.pyplot as plt
 
-from torchpi2.jobs import TrainConfig, accepted_options, build
-from torchpi2.learners import LEARNERS, GradientLearner
+from torchpi2 import protocol
+from torchpi2.jobs import accepted_options
+from torchpi2.learners import LEARNERS
+from torchpi2.logging import TensorBoardLogger
+from torchpi2.plots import robustness_curves
+from torchpi2.protocol import Budget, Outcome, Setting
+from torchpi2.report import markdown_table
 from torchpi2.tasks import TASKS
 
-NOISES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0)
-RATES = {
-    "reinforce": (1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0),
-    "gpomdp": (1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0),
-    "enac": (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1),
-}
 
-
-POWER = {"reuse": (5, 10), "reward_temperature": (1e2, 1e3, 1e4, 1e5)}
-"""PoWER's extra settings: kept roll-outs and the via-point reward's λ in r̃ = exp(-r/λ)."""
-
-
-def score(
-    learner_name: str, task_name: str, noise_std: float, rate: float | None, extra: dict, args
-) -> dict:
-    """Learn with one setting; return its score and summary numbers."""
-    job = build(
-        TrainConfig(
-            task=task_name,
-            learner=learner_name,
-            updates=args.updates,
-            rollouts=args.rollouts,
-            runs=args.runs,
-            seed=args.seed,
-            noise_std=noise_std,
-            learning_rate=rate,
-            reuse=extra.get("reuse", 0),
-            dof=args.dof,
-            task_options=dict(extra.get("task", {})),
-            progress=False,
-        )
-    )
-    history = job.learn()
-    if history.failure is not None:
-        return {"score": math.inf, "final": math.nan, "status": "unstable (non-finite)"}
-    costs = history.costs  # [U + 1, R]
-    if not bool(torch.isfinite(costs).all()) or bool((costs[-1] > costs[0]).any()):
-        return {"score": math.inf, "final": float(costs[-1].mean()), "status": "unstable"}
-    return {
-        "score": float(costs.clamp_min(1e-12).log10().mean()),
-        "final": float(costs[-1].mean()),
-        "status": "ok",
-    }
+def edge_note(learner: str, chosen: Setting, tried: list[Outcome]) -> str:
+    """Which of the chosen setting's knobs still sit on the edge of what was tried."""
+    names = [protocol.main_parameter(learner)]
+    if names[0] == "learning_rate":
+        names.append("noise_std")
+    notes = []
+    for name in names:
+        side = protocol.on_edge(getattr(chosen, name), [getattr(o.setting, name) for o in tried])
+        if side:
+            notes.append(
+                f"{'σ' if name == 'noise_std' else 'α'} at the {('low', 'high')[side > 0]} edge"
+            )
+    return ", ".join(notes) or "inside"
 
 
 def main() -> None:
@@ -84,78 +61,128 @@ def main() -> None:
     parser.add_argument("--task", choices=sorted(TASKS), default="viapoint")
     exploring = sorted(name for name, cls in LEARNERS.items() if not cls.differentiates)
     parser.add_argument("--learners", nargs="+", choices=exploring, default=exploring)
-    parser.add_argument("--updates", type=int, default=300)
-    parser.add_argument("--rollouts", type=int, default=15)
-    parser.add_argument("--runs", type=int, default=5)
-    parser.add_argument("--seed", type=int, default=1000, help="seed (distinct from the figures')")
-    parser.add_argument("--out", default="experiments/results")
     parser.add_argument("--dof", type=int, help="DOFs of the task's robot (passed as dof=)")
-    parser.add_argument("--noises", type=float, nargs="+", help=f"noise grid (default {NOISES})")
-    parser.add_argument("--rates", type=float, nargs="+", help="REINFORCE/GPOMDP rate grid")
-    parser.add_argument("--enac-rates", type=float, nargs="+", help="eNAC learning-rate grid")
+    parser.add_argument(
+        "--budget", type=int, help="roll-outs per run of the search (default: the task's)"
+    )
+    parser.add_argument("--out", default="experiments/results")
     args = parser.parse_args()
-    noises = tuple(args.noises) if args.noises else NOISES
-    grid = dict(RATES)
-    if args.rates:
-        grid.update(reinforce=tuple(args.rates), gpomdp=tuple(args.rates))
-    if args.enac_rates:
-        grid["enac"] = tuple(args.enac_rates)
-    label = args.task if args.dof is None else f"{args.task}_{args.dof}"
     if args.dof is not None and "dof" not in accepted_options(TASKS[args.task]):
         parser.error(f"--dof: task {args.task!r} has no choice of DOFs")
+    learners = [
+        n for n in args.learners if TASKS[args.task].log_reward or not LEARNERS[n].uses_log_reward
+    ]
+    label = args.task if args.dof is None else f"{args.task}_{args.dof}"
+    budget = protocol.budget_for(args.task)
+    search_budget = budget if args.budget is None else Budget(args.budget, budget.per_update)
     command = shlex.join(["python", "experiments/tune.py", *sys.argv[1:]])
-    if TASKS[args.task].log_reward is None and "power" in args.learners:
-        args.learners = [name for name in args.learners if name != "power"]
-    rows, best = [], {}
     start = time.perf_counter()
-    for name in args.learners:
-        cls = LEARNERS[name]
-        rates = grid.get(name, (None,)) if issubclass(cls, GradientLearner) else (None,)
-        extras = [{}]
-        if cls.uses_log_reward:
-            extras = [
-                {"reuse": k, "task": {"reward_temperature": lam}}
-                for k, lam in itertools.product(POWER["reuse"], POWER["reward_temperature"])
-            ]
-        for noise, rate, extra in itertools.product(noises, rates, extras):
-            result = score(name, args.task, noise, rate, extra, args)
-            rows.append((name, noise, rate, extra, result))
-            if result["score"] < best.get(name, (math.inf,))[0]:
-                best[name] = (result["score"], noise, rate, extra, result["final"])
+    tried, chosen, fastest, curves = {}, {}, {}, {}
+    for name in learners:
+        t0 = time.perf_counter()
+        tried[name] = protocol.search(name, args.task, search_budget, args.dof)
+        by_final, by_speed = protocol.select(tried[name])
+        chosen[name] = protocol.robustness(name, args.task, by_final.setting, budget, args.dof)
+        fastest[name] = by_speed
+        curves[name] = chosen[name]
+        print(
+            f"{name}: {len(tried[name])} settings, chose {by_final.setting.describe()}, "
+            f"{time.perf_counter() - t0:.0f} s",
+            flush=True,
+        )
     elapsed = time.perf_counter() - start
+
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    rows, robust_rows, rows_json = [], [], {}
+    for name in learners:
+        confirm = dict(chosen[name])[1.0]
+        speed_pick = fastest[name]
+        same = speed_pick.setting == confirm.setting
+        rows.append(
+            [
+                name,
+                confirm.setting.describe(),
+                *confirm.cells(),
+                "same"
+                if same
+                else f"**differs**: {speed_pick.setting.describe()} "
+                f"({' / '.join(speed_pick.cells())}, search runs)",
+                edge_note(name, confirm.setting, tried[name]),
+            ]
+        )
+        rows_json[name] = protocol.row(confirm.setting, budget)
+        robust_rows.append([name, *(" / ".join(o.cells()[1:]) for _, o in chosen[name])])
     lines = [
-        f"# Tuning on `{args.task}`" + ("" if args.dof is None else f", {args.dof} DOFs"),
+        f"# Comparison protocol on `{label}`",
         "",
-        f"{args.runs} runs × {args.updates} updates × {args.rollouts} roll-outs per setting, "
-        f"seed {args.seed}; score = mean log10 noiseless cost over updates and runs (lower is "
-        f"better). `{command}` took {elapsed:.0f} s.",
+        f"`{command}` took {elapsed:.0f} s. Budget {budget.rollouts} roll-outs per run, "
+        f"{budget.per_update} per update"
+        + ("" if search_budget == budget else f" (search: {search_budget.rollouts})")
+        + f"; search {protocol.SEARCH_RUNS} runs from seed {protocol.SEARCH_SEED}, chosen "
+        f"setting confirmed with {protocol.CONFIRM_RUNS} runs from seed {protocol.CONFIRM_SEED}. "
+        "Rule: lowest mean final cost after the budget among stable settings; the fastest to "
+        "100× lower is shown beside it.",
         "",
-        "| learner | noise std | learning rate | other | score | final cost | status |",
-        "|---|---|---|---|---|---|---|",
+        "## Chosen settings (confirmation runs)",
+        "",
+        *markdown_table(
+            [
+                "learner",
+                "setting",
+                "roll-outs to 10× lower",
+                "to 100× lower",
+                "final cost (mean ± std)",
+                "fastest to 100× (search)",
+                "grid edge",
+            ],
+            rows,
+        ),
+        "",
+        "## Robustness: main knob scaled (roll-outs to 100× / final cost)",
+        "",
+        "σ for PI² and PoWER, α for the gradient learners; 10 runs, seed 0.",
+        "",
+        *markdown_table(["learner", *(f"×{s:g}" for s in protocol.SCALES)], robust_rows),
+        "",
+        "## Every setting tried (search runs, best first)",
+        "",
     ]
-    for name, noise, rate, extra, result in sorted(rows, key=lambda r: (r[0], r[4]["score"])):
-        lr = "—" if rate is None else f"{rate:g}"
-        other = describe(extra)
-        lines.append(
-            f"| {name} | {noise:g} | {lr} | {other} | {result['score']:.3f} "
-            f"| {result['final']:.4g} | {result['status']} |"
-        )
-    (out / f"tuning_{label}.md").write_text("\n".join(lines) + "\n")
-    print(f"best settings on {label} ({elapsed:.0f} s):")
-    for name, (value, noise, rate, extra, final) in best.items():
-        print(
-            f"  {name:10s} noise std {noise:g}  learning rate {rate}  {describe(extra)}  "
-            f"score {value:.3f}  final {final:.4g}"
-        )
-
-
-def describe(extra: dict) -> str:
-    """PoWER's extra settings as text."""
-    if not extra:
-        return "—"
-    return f"reuse {extra['reuse']}, λ {extra['task']['reward_temperature']:g}"
+    for name in learners:
+        ordered = sorted(tried[name], key=lambda o: o.final)
+        lines += [
+            f"### {name}",
+            "",
+            *markdown_table(
+                ["setting", "to 10×", "to 100×", "final cost", "time"],
+                [[o.setting.describe(), *o.cells(), f"{o.seconds:.2f} s"] for o in ordered],
+            ),
+            "",
+        ]
+    text = "\n".join(lines)
+    (out / f"protocol_{label}.md").write_text(text)
+    (out / f"protocol_{label}.json").write_text(json.dumps(rows_json, indent=1) + "\n")
+    points = {
+        name: [
+            (s, o.rollouts_to(100) if o.stable else None, o.final if o.stable else None)
+            for s, o in pts
+        ]
+        for name, pts in curves.items()
+    }
+    title = f"Robustness on {label}: both criteria around the tuned setting"
+    robustness_curves(points, budget.rollouts, title).savefig(
+        out / f"robustness_{label}.png", dpi=80
+    )
+    plt.close("all")
+    board = TensorBoardLogger(out / "tb" / f"protocol_{label}")
+    board.log_figure("robustness", robustness_curves(points, budget.rollouts, title), 0)
+    board.log_text(
+        "protocol",
+        "\n".join(lines[: lines.index("## Every setting tried (search runs, best first)")]),
+    )
+    board.close()
+    print("\n".join(lines[: lines.index("## Every setting tried (search runs, best first)")]))
+    print(f"wall time {elapsed:.0f} s")
 
 
 if __name__ == "__main__":

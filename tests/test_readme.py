@@ -52,5 +52,6 @@ def test_readme_flag_table_lists_every_flag_of_the_parser():
     )
     assert table, "README has no flag table"
     listed = set(re.findall(r"`(--[a-z-]+)", table.group(1)))
-    flags = {a.option_strings[-1] for a in parser()._actions if a.option_strings[-1] != "--help"}
+    flags = {s for a in parser()._actions for s in a.option_strings if s.startswith("--")}
+    flags.discard("--help")
     assert listed == flags

@@ -61,6 +61,10 @@ def parser() -> argparse.ArgumentParser:
     for f in config_fields():
         meta, kind = f.metadata, _value_type(f)
         text = meta["help"].replace("%", "%%")
+        if kind is bool and f.default is None:
+            action = argparse.BooleanOptionalAction
+            p.add_argument(flag(f.name), dest=f.name, action=action, default=None, help=text)
+            continue
         if kind is bool:
             name = flag(f.name) if f.default is False else "--no-" + f.name.replace("_", "-")
             action = "store_true" if f.default is False else "store_false"

@@ -129,10 +129,11 @@ class TrainConfig:
         "(the paper's); constant: noise on all basis functions, held for the roll-out",
         choices=MODES,
     )
-    anneal: bool = option(
-        False,
+    anneal: bool | None = option(
+        None,
         "anneal the noise std as σ·max(0.1, (U − u)/U) over the U updates (the authors' "
-        "schedule: 10% from 90% of the updates on)",
+        f"schedule: 10% from 90% of the updates on), or not (--no-anneal); {TUNED_DEFAULT}, "
+        "else not",
     )
     init_std: float = option(
         0.1,
@@ -234,12 +235,15 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
     default_reuse = task_cls.default_reuse if learner_cls.supports_reuse else 0
     filled = dataclasses.replace(
         config,
-        updates=task_cls.default_updates if config.updates is None else config.updates,
+        updates=table.get("updates", task_cls.default_updates)
+        if config.updates is None
+        else config.updates,
         rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
         noise_std=table.get("noise_std", task_cls.default_noise_std)
         if config.noise_std is None
         else config.noise_std,
         reuse=int(table.get("reuse", default_reuse)) if config.reuse is None else config.reuse,
+        anneal=bool(table.get("anneal", False)) if config.anneal is None else config.anneal,
         learning_rate=table.get("learning_rate")
         if config.learning_rate is None
         else config.learning_rate,
@@ -281,6 +285,7 @@ def differentiable_defaults(config: TrainConfig, table: dict[str, Any]) -> Train
     return dataclasses.replace(
         config,
         updates=task_cls.default_updates if config.updates is None else config.updates,
+        anneal=False,
         learning_rate=table.get("learning_rate")
         if config.learning_rate is None
         else config.learning_rate,

@@ -8,6 +8,7 @@ This module imports nothing else from torchpi2.
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 from pathlib import Path
 from typing import Any, Protocol
@@ -56,8 +57,14 @@ class MemoryLogger:
         """Nothing to release."""
 
 
+LOG10_TAGS = ("charts/noiseless_cost", "charts/rollout_cost_mean")
+"""Costs also written as ``log10`` (``charts/log10_noiseless_cost``, ...): learning curves span
+six decades, which TensorBoard's linear axis shows as flat zeros once a run has converged."""
+
+
 class TensorBoardLogger:
-    """Writes TensorBoard event files under ``logdir``."""
+    """Writes TensorBoard event files under ``logdir``; the costs of :data:`LOG10_TAGS` also as
+    their ``log10`` (non-positive costs are skipped there)."""
 
     def __init__(self, logdir: str | Path) -> None:
         from torch.utils.tensorboard import SummaryWriter
@@ -68,6 +75,9 @@ class TensorBoardLogger:
     def log_scalars(self, scalars: dict[str, float], step: int) -> None:
         for tag, value in scalars.items():
             self.writer.add_scalar(tag, float(value), step)
+            if tag in LOG10_TAGS and float(value) > 0:
+                log_tag = tag.replace("charts/", "charts/log10_", 1)
+                self.writer.add_scalar(log_tag, math.log10(float(value)), step)
 
     def log_figure(self, tag: str, figure: Any, step: int) -> None:
         self.writer.add_figure(tag, figure, step, close=True)
@@ -80,7 +90,8 @@ class TensorBoardLogger:
 
     def log_hparams(self, hparams: dict[str, Any], metrics: dict[str, float]) -> None:
         clean = {
-            k: v if isinstance(v, (int, float, str, bool)) else str(v) for k, v in hparams.items()
+            k: v if isinstance(v, (int, float, str)) and not isinstance(v, bool) else str(v)
+            for k, v in hparams.items()
         }
         self.writer.add_hparams(clean, metrics, run_name=".")
 

@@ -131,3 +131,48 @@ def arm_paths(
     ax.set(xlabel="x [m]", ylabel="y [m]", title=title)
     ax.legend(loc="lower left")
     return fig
+
+
+def robustness_curves(
+    curves: Mapping[str, Sequence[tuple[float, float | None, float | None]]],
+    budget: int,
+    title: str = "",
+) -> Figure:
+    """Both criteria of each learner against the scale of its main hyper-parameter.
+
+    Args:
+        curves: label → (scale, roll-outs to 100× lower or ``None`` if never, final cost or
+            ``None`` if the setting diverged) per scale, e.g. 0.1 … 10.
+        budget: roll-outs per run; "never 100× lower" is drawn there as a triangle.
+    Diverging settings are drawn as crosses on the top edge of the final-cost panel.
+    """
+    fig, (ax_speed, ax_final) = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
+    finals = [f for points in curves.values() for _, _, f in points if f is not None and f > 0]
+    top = max(finals) * 3 if finals else 1.0
+    for i, (label, points) in enumerate(curves.items()):
+        color = f"C{i}"
+        scales = np.array([s for s, _, _ in points])
+        speed = np.array([np.nan if r is None else r for _, r, _ in points], dtype=float)
+        final = np.array([np.nan if f is None else f for _, _, f in points], dtype=float)
+        ax_speed.plot(scales, speed, "o-", color=color, label=label)
+        never = np.isnan(speed)
+        ax_speed.plot(scales[never], np.full(never.sum(), budget), "^", color=color)
+        ax_final.plot(scales, final, "o-", color=color, label=label)
+        diverged = np.isnan(final)
+        ax_final.plot(scales[diverged], np.full(diverged.sum(), top), "x", color=color, ms=9)
+    ax_speed.set(
+        xscale="log",
+        yscale="log",
+        xlabel="scale of the tuned σ (PI², PoWER) or α (gradient)",
+        ylabel="roll-outs to 100× lower (▲: never)",
+    )
+    ax_final.set(
+        xscale="log",
+        yscale="log",
+        xlabel="scale of the tuned σ (PI², PoWER) or α (gradient)",
+        ylabel="final cost (×: diverged)",
+    )
+    ax_final.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return fig

@@ -1,0 +1,342 @@
+"""One comparison protocol for every learner: the same budget, seeds, knobs and selection rule.
+
+Used by ``experiments/tune.py`` (the search and the robustness curves), ``experiments/compare.py``
+(Figures 1c, 1d, 2) and ``experiments/arm_table.py`` (Section 5.3), so every table is measured the
+same way:
+
+- **Budget**: the same number of roll-outs per run for every setting, the task's
+  ``default_updates × default_rollouts`` (:func:`budget_for`). A setting that reuses k of its K
+  roll-outs runs only K − k new ones per update after the first, so it gets more updates for the
+  same roll-outs (:meth:`Budget.updates`), as the dog's 19 updates = 100 trials do.
+- **Knobs** (:func:`grid`): every exploring learner gets the noise std on a log grid spanning
+  three decades and annealing on/off; the off-policy learners (PI², PoWER) also reuse
+  k ∈ {0, K/3, K/2}; the gradient learners (REINFORCE, GPOMDP, eNAC) a learning rate, first on a
+  grid of 10× steps, then refined in 2× steps around the best (:func:`refine`). A winner on the
+  edge of a grid has its grid extended (:func:`extend`) until it is inside or a limit is reached.
+- **Two criteria** for every setting (:class:`Outcome`): roll-outs until the mean noiseless cost
+  is 10× and 100× below the start, and the final cost after the budget (mean ± std over runs).
+- **Selection rule** (:func:`select`): among stable settings (no failed update, every run ends
+  below its start), the lowest mean final cost after the budget. The fastest setting to 100× is
+  reported beside it, flagged when it is another one.
+- **Seeds**: the search runs 5 runs from seed 1000; the chosen setting is confirmed with 10 runs
+  from seed 0 (the figures' seed), as the 1× point of its robustness curve (:func:`robustness`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from torchpi2.jobs import TrainConfig, build
+from torchpi2.learners import LEARNERS, GradientLearner
+from torchpi2.tasks import TASKS
+
+NOISES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
+"""Noise std grid of PI² and PoWER (θ units): three decades in 1-2-5 steps."""
+GRADIENT_NOISES = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+"""Noise std grid of the gradient learners: three decades, lower (they were tuned at 1-10)."""
+COARSE_RATES = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0)
+"""First learning-rate grid of the gradient learners (10× steps), refined by :func:`refine`."""
+REFINE_STEPS = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
+"""Factors around the coarse winner's learning rate: 2× steps spanning 64×."""
+TEMPERATURES = (1e2, 1e3, 1e4)
+"""PoWER's via-point reward temperature λ in r̃ = exp(-r/λ)."""
+SCALES = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
+"""Robustness curve: the main hyper-parameter scaled 1/10 … 10× around its tuned value."""
+SEARCH_RUNS, SEARCH_SEED = 5, 1000
+CONFIRM_RUNS, CONFIRM_SEED = 10, 0
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One point of a learner's grid (``None``: the learner has no such knob)."""
+
+    noise_std: float | None = None
+    learning_rate: float | None = None
+    anneal: bool = False
+    reuse: int = 0
+    temperature: float | None = None
+
+    def describe(self) -> str:
+        """e.g. ``"σ 100, anneal, reuse 5"``."""
+        parts = [] if self.noise_std is None else [f"σ {self.noise_std:g}"]
+        if self.learning_rate is not None:
+            parts.append(f"α {self.learning_rate:g}")
+        parts.append("anneal" if self.anneal else "no anneal")
+        if self.reuse:
+            parts.append(f"reuse {self.reuse}")
+        if self.temperature is not None:
+            parts.append(f"λ {self.temperature:g}")
+        return ", ".join(parts)
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Roll-outs per run for every setting, and the roll-outs per update K."""
+
+    rollouts: int
+    per_update: int
+
+    def updates(self, reuse: int) -> int:
+        """Updates that fit the budget: K roll-outs at first, then K − reuse per update."""
+        return 1 + (self.rollouts - self.per_update) // (self.per_update - reuse)
+
+
+def budget_for(task: str, per_update: int | None = None) -> Budget:
+    """The task's budget: ``default_updates × default_rollouts`` roll-outs per run, with
+    ``per_update`` (default: the task's) roll-outs per update."""
+    cls = TASKS[task]
+    k = cls.default_rollouts if per_update is None else per_update
+    return Budget(cls.default_updates * cls.default_rollouts, k)
+
+
+def main_parameter(learner: str) -> str:
+    """The knob of the robustness curve: the learning rate of a gradient learner, else the
+    noise std."""
+    return "learning_rate" if issubclass(LEARNERS[learner], GradientLearner) else "noise_std"
+
+
+def config(
+    learner: str,
+    task: str,
+    setting: Setting,
+    budget: Budget,
+    runs: int,
+    seed: int,
+    dof: int | None = None,
+) -> TrainConfig:
+    """The :class:`TrainConfig` of ``setting`` under ``budget``."""
+    options = {} if setting.temperature is None else {"reward_temperature": setting.temperature}
+    return TrainConfig(
+        task=task,
+        learner=learner,
+        updates=budget.updates(setting.reuse),
+        rollouts=budget.per_update,
+        noise_std=setting.noise_std,
+        learning_rate=setting.learning_rate,
+        anneal=setting.anneal,
+        reuse=setting.reuse,
+        runs=runs,
+        seed=seed,
+        dof=dof,
+        task_options=options,
+        progress=False,
+    )
+
+
+def row(setting: Setting, budget: Budget) -> dict[str, Any]:
+    """``setting`` as a row of :data:`torchpi2.defaults.TUNED` (what ``train.py`` then runs)."""
+    out: dict[str, Any] = {"noise_std": setting.noise_std, "anneal": setting.anneal}
+    if setting.learning_rate is not None:
+        out["learning_rate"] = setting.learning_rate
+    if setting.reuse:
+        out["reuse"] = setting.reuse
+    out["updates"] = budget.updates(setting.reuse)
+    if setting.temperature is not None:
+        out["task"] = {"reward_temperature": setting.temperature}
+    return out
+
+
+@dataclass
+class Outcome:
+    """What one setting did: the learning curve and both criteria.
+
+    ``rollouts`` is ``[U + 1]`` roll-outs per run so far, ``costs`` ``[U + 1, R]`` the noiseless
+    cost per run (initial first), up to the last good update.
+    """
+
+    setting: Setting
+    rollouts: np.ndarray
+    costs: np.ndarray
+    failure: str | None
+    seconds: float
+
+    @property
+    def stable(self) -> bool:
+        """No failed update, every cost finite, every run ends below its start."""
+        finite = bool(np.isfinite(self.costs).all())
+        return self.failure is None and finite and bool((self.costs[-1] < self.costs[0]).all())
+
+    def rollouts_to(self, factor: float) -> int | None:
+        """Roll-outs until the mean cost is first ``factor``× below its start (``None``: never)."""
+        mean = self.costs.mean(1)
+        hit = np.nonzero(mean <= mean[0] / factor)[0]
+        return None if hit.size == 0 else int(self.rollouts[hit[0]])
+
+    @property
+    def final(self) -> float:
+        """Mean final cost over runs (``inf`` if unstable)."""
+        return float(self.costs[-1].mean()) if self.stable else math.inf
+
+    @property
+    def final_std(self) -> float:
+        return float(self.costs[-1].std())
+
+    def speed(self) -> tuple[float, float]:
+        """Sort key of the speed criterion: roll-outs to 100×, then the final cost."""
+        hit = self.rollouts_to(100) if self.stable else None
+        return (math.inf if hit is None else hit, self.final)
+
+    def cells(self) -> list[str]:
+        """Table cells: roll-outs to 10×, to 100×, final cost mean ± std (or the failure)."""
+        if not self.stable:
+            why = "diverged" if self.failure or not np.isfinite(self.costs).all() else "worse"
+            return ["—", "—", f"unstable ({why})"]
+        to10, to100 = self.rollouts_to(10), self.rollouts_to(100)
+        return [
+            "—" if to10 is None else str(to10),
+            "—" if to100 is None else str(to100),
+            f"{self.final:.4g} ± {self.final_std:.2g}",
+        ]
+
+
+def evaluate(
+    learner: str,
+    task: str,
+    setting: Setting,
+    budget: Budget,
+    runs: int,
+    seed: int,
+    dof: int | None = None,
+) -> Outcome:
+    """Learn with ``setting`` for the whole budget, ``runs`` runs as one batch."""
+    start = time.perf_counter()
+    job = build(config(learner, task, setting, budget, runs, seed, dof))
+    history = job.learn()
+    return Outcome(
+        setting,
+        np.asarray(history.total_rollouts),
+        history.costs.cpu().numpy(),
+        history.failure,
+        time.perf_counter() - start,
+    )
+
+
+def grid(learner: str, per_update: int) -> list[Setting]:
+    """The first grid of ``learner`` (see the module docstring); PoWER also gets λ."""
+    cls = LEARNERS[learner]
+    if cls.differentiates:
+        raise ValueError(f"learner {learner!r} does not explore; it has no grid")
+    gradient = issubclass(cls, GradientLearner)
+    noises = GRADIENT_NOISES if gradient else NOISES
+    rates: Sequence[float | None] = COARSE_RATES if gradient else (None,)
+    reuses = sorted({0, per_update // 3, per_update // 2}) if cls.supports_reuse else [0]
+    temps: Sequence[float | None] = TEMPERATURES if cls.uses_log_reward else (None,)
+    return [
+        Setting(noise, rate, anneal, reuse, temp)
+        for noise in noises
+        for rate in rates
+        for anneal in (False, True)
+        for reuse in reuses
+        for temp in temps
+    ]
+
+
+def refine(learner: str, best: Setting) -> list[Setting]:
+    """A gradient learner's learning rate in 2× steps around ``best`` (×1/8 … ×8), at its noise
+    and the neighbouring noises of the grid, annealed or not; nothing for the other learners."""
+    if not issubclass(LEARNERS[learner], GradientLearner) or best.learning_rate is None:
+        return []
+    i = GRADIENT_NOISES.index(best.noise_std) if best.noise_std in GRADIENT_NOISES else None
+    noises = [best.noise_std] if i is None else list(GRADIENT_NOISES[max(0, i - 1) : i + 2])
+    return [
+        replace(best, noise_std=noise, learning_rate=best.learning_rate * f, anneal=anneal)
+        for noise in noises
+        for f in REFINE_STEPS
+        for anneal in (False, True)
+    ]
+
+
+def on_edge(value: float, values: Sequence[float]) -> int:
+    """-1 / +1 if ``value`` is the smallest / largest of ``values`` (several), else 0."""
+    if len(set(values)) < 2:
+        return 0
+    return -1 if value == min(values) else 1 if value == max(values) else 0
+
+
+def extend(best: Setting, name: str, values: Sequence[float]) -> list[Setting]:
+    """Two more values of knob ``name`` beyond the edge ``best`` sits on (the grid's last step
+    continued), the other knobs as ``best``'s; nothing if ``best`` is inside the grid."""
+    side, ordered = on_edge(getattr(best, name), values), sorted(set(values))
+    if side == 0:
+        return []
+    step = ordered[1] / ordered[0] if side < 0 else ordered[-1] / ordered[-2]
+    edge = getattr(best, name)
+    return [replace(best, **{name: edge * step ** (side * n)}) for n in (1, 2)]
+
+
+def select(outcomes: Sequence[Outcome]) -> tuple[Outcome, Outcome]:
+    """The selection rule: (lowest mean final cost among stable settings, fastest to 100×)."""
+    by_final = min(outcomes, key=lambda o: o.final)
+    by_speed = min(outcomes, key=Outcome.speed)
+    return by_final, by_speed
+
+
+def search(
+    learner: str,
+    task: str,
+    budget: Budget,
+    dof: int | None = None,
+    runs: int = SEARCH_RUNS,
+    seed: int = SEARCH_SEED,
+    max_extensions: int = 3,
+) -> list[Outcome]:
+    """Every setting the protocol tries for ``learner``: the grid, the gradient learners'
+    refinement, then edge extensions of the winner (at most ``max_extensions`` rounds)."""
+    results = {
+        s: evaluate(learner, task, s, budget, runs, seed, dof)
+        for s in grid(learner, budget.per_update)
+    }
+    for s in refine(learner, select(list(results.values()))[0].setting):
+        if s not in results:
+            results[s] = evaluate(learner, task, s, budget, runs, seed, dof)
+    for _ in range(max_extensions):
+        best = select(list(results.values()))[0].setting
+        knobs = [main_parameter(learner)]
+        if knobs[0] == "learning_rate":
+            knobs.append("noise_std")
+        new = [
+            s
+            for name in knobs
+            for s in extend(best, name, [getattr(x, name) for x in results])
+            if s not in results
+        ]
+        if not new:
+            break
+        for s in new:
+            results[s] = evaluate(learner, task, s, budget, runs, seed, dof)
+    return list(results.values())
+
+
+def robustness(
+    learner: str,
+    task: str,
+    setting: Setting,
+    budget: Budget,
+    dof: int | None = None,
+    runs: int = CONFIRM_RUNS,
+    seed: int = CONFIRM_SEED,
+) -> list[tuple[float, Outcome]]:
+    """Both criteria with the main hyper-parameter scaled by :data:`SCALES` around ``setting``
+    (the 1× point is the confirmation of the chosen setting)."""
+    name = main_parameter(learner)
+    return [
+        (
+            scale,
+            evaluate(
+                learner,
+                task,
+                replace(setting, **{name: getattr(setting, name) * scale}),
+                budget,
+                runs,
+                seed,
+                dof,
+            ),
+        )
+        for scale in SCALES
+    ]
