@@ -1,10 +1,11 @@
 """Reproduce the multi-DOF via-point comparison of Section 5.3: its table and Figure 3.
 
     python experiments/arm_table.py                   # d = 2, 10, 50; 10 runs × 1000 updates
-    python experiments/arm_table.py --dofs 2 10 --updates 300
+    python experiments/arm_table.py --dofs 2 10 --budget 4500
 
 PI², REINFORCE, GPOMDP (the paper's "PG") and eNAC ("NAC") learn the planar d-DOF arm of
-``torchpi2.tasks.Arm`` (eq. 39) with 15 roll-outs per update and the same number of updates,
+``torchpi2.tasks.Arm`` (eq. 39) with 15 roll-outs per update under the comparison protocol of
+``torchpi2/protocol.py`` (the same roll-out budget for every learner, 15 000 per run by default),
 each learner as one batch of ``--runs`` seeded runs. PI² has the same settings for every d (the
 task's noise, no learning rate); the gradient learners use their per-d rows of
 ``torchpi2/defaults.py`` (``experiments/tune.py --task arm --dof d``), as the paper re-tuned
@@ -32,7 +33,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
-from torchpi2.jobs import TrainConfig, build
+from torchpi2 import protocol
+from torchpi2.jobs import build
 from torchpi2.logging import TensorBoardLogger
 from torchpi2.plots import arm_paths, stroboscopic_arm
 from torchpi2.report import curve, log_curves, rollouts_to, save_curves, significant
@@ -63,30 +65,21 @@ These change the absolute cost (ours and the paper's differ by a d-dependent fac
 learner is better: compare the ratios between learners."""
 
 
-def run(name: str, dof: int, runs: int, updates: int, seed: int) -> dict:
+def run(name: str, dof: int, runs: int, budget: int, seed: int) -> dict:
     """Learn the ``dof``-DOF arm with ``name``'s settings; curves, final movement and timing.
 
     A failed update (a diverging gradient learner) ends that learner's run; its curve is kept up
     to the last good update and the table says where it stopped.
     """
-    job = build(
-        TrainConfig(
-            task="arm",
-            learner=name,
-            rollouts=15,
-            runs=runs,
-            seed=seed,
-            updates=updates,
-            dof=dof,
-            progress=False,
-        )
-    )
+    setting = protocol.tuned_setting(name, "arm", dof)
+    job = build(protocol.config(name, "arm", setting, protocol.Budget(budget, 15), runs, seed, dof))
     history = job.learn()
     task = job.task
     with torch.no_grad():
         final = task.rollout(job.learner.theta[0][None])
         initial = task.rollout(task.initial_theta()[None])
     return {
+        "setting": setting,
         "config": job.config,
         "curve": curve(history),
         "final": final,
@@ -151,8 +144,8 @@ def table(all_results: dict[int, dict], args) -> str:
     lines = [
         "## Multi-DOF via-point task (Section 5.3): final cost",
         "",
-        f"{args.runs} runs per learner and d, {args.updates} updates × 15 roll-outs "
-        f"({15 * args.updates} roll-outs per run), seed {args.seed}; noiseless cost of the "
+        f"{args.runs} runs per learner and d, {args.budget} roll-outs per run (15 per update), "
+        f"seed {args.seed}; noiseless cost of the "
         "final θ, mean ± std over runs; `python experiments/arm_table.py`.",
         "",
         head,
@@ -200,18 +193,19 @@ def table(all_results: dict[int, dict], args) -> str:
         "### Speed, settings and wall time",
         "",
         "Roll-outs (per run) until the mean cost first falls 10× / 100× below its initial value "
-        "(— never); noise std in θ units; wall time of the batch of runs on this machine's CPU.",
+        "(— never); noise std σ in θ units, learning rate α; wall time of the batch of runs on "
+        "this machine's CPU.",
         "",
-        "| d | algorithm | noise std | learning rate | initial cost | roll-outs to 10× lower "
+        "| d | algorithm | setting | initial cost | roll-outs to 10× lower "
         "| to 100× lower | final cost | wall time |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for d, res in all_results.items():
         for n, r in res.items():
-            (rollouts, costs), c, lr = r["curve"], r["config"], r["config"].learning_rate
+            (rollouts, costs) = r["curve"]
             note = f" (stopped: {r['failed']})" if r["failed"] else ""
             lines.append(
-                f"| {d} | {LABELS[n]} | {c.noise_std:g} | {'—' if lr is None else f'{lr:g}'} "
+                f"| {d} | {LABELS[n]} | {r['setting'].describe()} "
                 f"| {costs[0].mean():.3g} "
                 f"| {rollouts_to(costs, rollouts, 10)} "
                 f"| {rollouts_to(costs, rollouts, 100)} "
@@ -226,7 +220,12 @@ def main() -> None:
     parser.add_argument("--dofs", type=int, nargs="+", default=list(DOFS))
     parser.add_argument("--learners", nargs="+", choices=LEARNERS, default=list(LEARNERS))
     parser.add_argument("--runs", type=int, default=10)
-    parser.add_argument("--updates", type=int, default=1000)
+    parser.add_argument(
+        "--budget",
+        type=int,
+        default=protocol.budget_for("arm").rollouts,
+        help="roll-outs per run (default: the protocol's, 1000 updates × 15)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="experiments/results")
     args = parser.parse_args()
@@ -243,12 +242,11 @@ def main() -> None:
     for d in args.dofs:
         results = {}
         for name in args.learners:
-            results[name] = r = run(name, d, args.runs, args.updates, args.seed)
+            results[name] = r = run(name, d, args.runs, args.budget, args.seed)
             costs = r["curve"][1]
             status = f", stopped: {r['failed']}" if r["failed"] else ""
             print(
-                f"{d:2d} DOFs {name:10s} noise std {r['config'].noise_std:g} "
-                f"lr {r['config'].learning_rate}: {costs[0].mean():.4g} → "
+                f"{d:2d} DOFs {name:10s} {r['setting'].describe()}: {costs[0].mean():.4g} → "
                 f"{significant(costs[-1].mean(), costs[-1].std())} "
                 f"in {r['seconds']:.1f} s{status}",
                 flush=True,

@@ -6,22 +6,29 @@
     python experiments/compare.py --figure all
 
 Each learner runs 10 seeded runs at once (one batch) with the tuned settings of
-``torchpi2/defaults.py``. Writes to ``experiments/results/``: ``figure_{id}.png`` (mean ± 1 std
-noiseless cost against roll-outs, log x-axis, as the paper), ``figure_{id}_log.png`` (the same
-on a log cost axis, geometric statistics), ``figure_{id}_trajectories.png`` (initial movement
-and each learner's final one, run 0), ``figure_{id}.md`` (roll-outs to get 10× and 100× below
-the initial cost, final cost mean ± std) and TensorBoard logs under ``results/tb/figure_{id}/``.
+``torchpi2/defaults.py`` (chosen by ``experiments/tune.py``) under the comparison protocol of
+``torchpi2/protocol.py``: every learner gets the same roll-out budget (the task's), so a learner
+that reuses roll-outs gets more updates. Figure 1d has 2 roll-outs per update and the settings of
+1c without reuse (they were tuned at K = 15). Writes to ``experiments/results/``:
+``figure_{id}.png`` (mean ± 1 std noiseless cost against roll-outs, log x-axis, as the paper),
+``figure_{id}_log.png`` (the same on a log cost axis, geometric statistics),
+``figure_{id}_trajectories.png`` (initial movement and each learner's final one, run 0),
+``figure_{id}.md`` (roll-outs to get 10× and 100× below the initial cost, final cost mean ± std)
+and TensorBoard logs under ``results/tb/figure_{id}/``.
 """
 
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from torchpi2.jobs import TrainConfig, build
+import numpy as np
+
+from torchpi2 import protocol
+from torchpi2.jobs import build
 from torchpi2.logging import TensorBoardLogger
-from torchpi2.report import curve, log_curves, markdown_table, rollouts_to, save_curves
+from torchpi2.report import curve, log_curves, markdown_table, save_curves
 
 
 @dataclass(frozen=True)
@@ -29,7 +36,6 @@ class Figure:
     task: str
     rollouts: int
     learners: tuple[str, ...]
-    updates: int
     claim: str
 
 
@@ -38,14 +44,12 @@ FIGURES = {
         "reach",
         15,
         ("pi2", "reinforce", "gpomdp", "enac"),
-        1000,
         "PI² outperforms the gradient algorithms by an order of magnitude.",
     ),
     "1d": Figure(
         "reach",
         2,
         ("pi2", "reinforce", "gpomdp"),
-        1000,
         "With two roll-outs per update PI² still converges much faster, with fluctuations "
         "after convergence.",
     ),
@@ -53,7 +57,6 @@ FIGURES = {
         "viapoint",
         15,
         ("pi2", "reinforce", "gpomdp", "enac", "power"),
-        1000,
         "PI² outperforms the gradient algorithms by roughly an order of magnitude; PoWER and PI² "
         "have the same performance.",
     ),
@@ -61,23 +64,20 @@ FIGURES = {
 
 
 def run(name: str, figure: Figure, runs: int, seed: int) -> dict:
-    """Learn ``figure``'s task with learner ``name``; curves and the final movement."""
-    job = build(
-        TrainConfig(
-            task=figure.task,
-            learner=name,
-            rollouts=figure.rollouts,
-            runs=runs,
-            seed=seed,
-            updates=figure.updates,
-            progress=False,
-        )
-    )
+    """Learn ``figure``'s task with learner ``name``'s tuned setting under the protocol's
+    budget; the outcome (both criteria) and the final movement."""
+    budget = protocol.budget_for(figure.task, figure.rollouts)
+    setting = protocol.tuned_setting(name, figure.task)
+    if figure.rollouts != budget_default(figure.task):
+        setting = replace(setting, reuse=0)
+    job = build(protocol.config(name, figure.task, setting, budget, runs, seed))
     history = job.learn()
     task = job.task
+    rollouts, costs = curve(history)
+    outcome = protocol.Outcome(setting, rollouts, costs, history.failure, history.wall_time_s)
     return {
-        "config": job.config,
-        "curve": curve(history),
+        "outcome": outcome,
+        "curve": (rollouts, costs),
         "final": task.rollout(job.learner.theta[0][None]),
         "initial": task.rollout(task.initial_theta()[None]),
         "task": task,
@@ -85,22 +85,22 @@ def run(name: str, figure: Figure, runs: int, seed: int) -> dict:
     }
 
 
+def budget_default(task: str) -> int:
+    """The roll-outs per update the task's settings were tuned with."""
+    return protocol.budget_for(task).per_update
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--figure", choices=[*FIGURES, "all"], default="all")
     parser.add_argument("--runs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--updates", type=int, help="override the figure's number of updates")
     parser.add_argument("--out", default="experiments/results")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for key in FIGURES if args.figure == "all" else [args.figure]:
         figure = FIGURES[key]
-        if args.updates:
-            figure = Figure(
-                figure.task, figure.rollouts, figure.learners, args.updates, figure.claim
-            )
         results = {name: run(name, figure, args.runs, args.seed) for name in figure.learners}
         title = f"Figure {key}: {figure.task}, {figure.rollouts} roll-outs per update"
         curves = {n: r["curve"] for n, r in results.items()}
@@ -114,33 +114,31 @@ def main() -> None:
         board.log_figure("trajectories", task.figure(movements), 0)
         rows = []
         for name, r in results.items():
-            (rollouts, costs), c = r["curve"], r["config"]
+            o = r["outcome"]
             rows.append(
                 [
                     name,
-                    f"{c.noise_std:g}",
-                    "—" if c.learning_rate is None else f"{c.learning_rate:g}",
-                    rollouts_to(costs, rollouts, 10),
-                    rollouts_to(costs, rollouts, 100),
-                    f"{costs[0].mean():.4g}",
-                    f"{costs[-1].mean():.4g} ± {costs[-1].std():.2g}",
+                    o.setting.describe(),
+                    *o.cells(),
+                    f"{np.asarray(r['curve'][1])[0].mean():.4g}",
                     f"{r['seconds']:.1f} s",
                 ]
             )
         header = [
             "learner",
-            "noise std",
-            "learning rate",
+            "setting",
             "roll-outs to 10× lower",
             "to 100× lower",
-            "initial cost",
             "final cost (mean ± std)",
+            "initial cost",
             "time",
         ]
+        budget = protocol.budget_for(figure.task, figure.rollouts)
         lines = [
             f"### {title}",
             "",
-            f"{args.runs} runs per learner, {figure.updates} updates, seed {args.seed}; "
+            f"{args.runs} runs per learner, {budget.rollouts} roll-outs per run "
+            f"({figure.rollouts} per update), seed {args.seed}; "
             f"`python experiments/compare.py --figure {key}`.",
             "",
             *markdown_table(header, rows),

@@ -176,3 +176,26 @@ def robustness_curves(
     if title:
         fig.suptitle(title)
     return fig
+
+
+def figure_panels(figure: Figure, dpi: int = 100) -> list[tuple[str, np.ndarray]]:
+    """Each axes of ``figure`` as its own image, so a multi-panel figure stays legible at
+    TensorBoard's default card size (one panel per image tag).
+
+    Returns (name, ``[H, W, 3]`` uint8 image) per axes with a visible frame, named by its title
+    or y-label (else its index), cropped to the axes with its labels and legend.
+    """
+    figure.set_dpi(dpi)
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    image = np.asarray(figure.canvas.buffer_rgba())[..., :3]
+    height = image.shape[0]
+    panels = []
+    for i, ax in enumerate(a for a in figure.axes if a.get_visible() and a.axison):
+        box = ax.get_tightbbox(renderer)
+        x0, x1 = max(int(box.x0), 0), min(int(np.ceil(box.x1)), image.shape[1])
+        y0, y1 = max(height - int(np.ceil(box.y1)), 0), min(height - int(box.y0), height)
+        label = ax.get_title() or ax.get_ylabel() or str(i)
+        name = "".join(c if c.isalnum() else "_" for c in label.split("[")[0].strip()).lower()
+        panels.append((f"{i}_{name}" if name else str(i), image[y0:y1, x0:x1].copy()))
+    return panels

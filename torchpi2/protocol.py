@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from torchpi2.jobs import TrainConfig, build
+from torchpi2.jobs import TrainConfig, build, fill_defaults
 from torchpi2.learners import LEARNERS, GradientLearner
 from torchpi2.tasks import TASKS
 
@@ -340,3 +340,16 @@ def robustness(
         )
         for scale in SCALES
     ]
+
+
+def tuned_setting(learner: str, task: str, dof: int | None = None) -> Setting:
+    """The setting ``train.py --task task --learner learner`` runs (the tuned table, else the
+    task's defaults), as a :class:`Setting`."""
+    filled = fill_defaults(TrainConfig(task=task, learner=learner, dof=dof))
+    return Setting(
+        filled.noise_std,
+        filled.learning_rate,
+        bool(filled.anneal),
+        filled.reuse or 0,
+        filled.task_options.get("reward_temperature"),
+    )

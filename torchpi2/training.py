@@ -27,6 +27,7 @@ from torchpi2.checkpoints import (
 from torchpi2.jobs import Job, TrainConfig, TrainingError, build, config_fields, flag
 from torchpi2.learners import Callback, History, Learner
 from torchpi2.logging import Logger, MultiLogger, TensorBoardLogger, hparams_markdown
+from torchpi2.plots import figure_panels
 
 RESUMABLE = ("updates", "save", "save_every", "resume", "plot_every", "progress")
 """Settings a resume may change; every other setting is the checkpoint's."""
@@ -156,6 +157,9 @@ class Figures(Callback):
             first = task.rollout(self.initial_theta[None])
             now = task.rollout(theta[0][None])
         figure = task.figure({"initial": first, f"update {update}": now})
+        if len(figure.axes) > 1:  # one panel per tag: legible at TensorBoard's card size
+            for name, image in figure_panels(figure):
+                self.log.log_image(f"trajectories/{name}", image, update)
         self.log.log_figure("trajectories", figure, update)
 
     def after_update(self, learner: Learner, metrics: dict[str, Any], history: History) -> None:

@@ -1,0 +1,127 @@
+"""The comparison protocol: budget, grids, selection rule, and the tuned table reaching train.py."""
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+
+from torchpi2 import protocol
+from torchpi2.defaults import TUNED
+from torchpi2.jobs import TrainConfig, build, fill_defaults
+from torchpi2.protocol import Budget, Outcome, Setting
+
+
+def test_budget_gives_reusing_settings_more_updates_for_the_same_rollouts():
+    budget = Budget(1500, 15)
+    assert [budget.updates(k) for k in (0, 5, 7)] == [100, 149, 186]
+    for k in (0, 5, 7):  # K at first, then K - k per update: never over the budget
+        assert 15 + (budget.updates(k) - 1) * (15 - k) <= 1500
+    assert protocol.budget_for("viapoint") == Budget(1500, 15)
+    assert protocol.budget_for("reach", 2) == Budget(3000, 2)
+
+
+def test_grid_offers_every_learner_its_knobs():
+    pi2 = protocol.grid("pi2", 15)
+    assert {s.reuse for s in pi2} == {0, 5, 7} and {s.anneal for s in pi2} == {False, True}
+    noises = sorted({s.noise_std for s in pi2})
+    assert noises[-1] / noises[0] >= 1000  # three decades
+    assert {s.learning_rate for s in pi2} == {None}
+    enac = protocol.grid("enac", 15)
+    assert {s.reuse for s in enac} == {0}  # on-policy: no reuse
+    assert {s.temperature for s in protocol.grid("power", 15)} == set(protocol.TEMPERATURES)
+    refined = protocol.refine("enac", Setting(1.0, 0.01))
+    rates = sorted({s.learning_rate for s in refined})
+    assert max(b / a for a, b in itertools.pairwise(rates)) == pytest.approx(2.0)
+    assert protocol.refine("pi2", Setting(10.0)) == []
+    with pytest.raises(ValueError, match="does not explore"):
+        protocol.grid("backprop", 15)
+
+
+def test_edges_are_found_and_extended():
+    assert protocol.on_edge(1.0, [1.0, 2.0, 5.0]) == -1
+    assert protocol.on_edge(5.0, [1.0, 2.0, 5.0]) == 1
+    assert protocol.on_edge(2.0, [1.0, 2.0, 5.0]) == 0
+    more = protocol.extend(Setting(5.0), "noise_std", [1.0, 2.0, 5.0])
+    assert [s.noise_std for s in more] == pytest.approx([12.5, 31.25])
+    assert protocol.extend(Setting(2.0), "noise_std", [1.0, 2.0, 5.0]) == []
+
+
+def outcome(costs, failure=None):
+    costs = np.asarray(costs, dtype=float)
+    return Outcome(Setting(1.0), np.arange(len(costs)) * 10, costs, failure, 0.0)
+
+
+def test_both_criteria_and_stability():
+    fast = outcome([[100.0, 100.0], [0.5, 1.5], [0.4, 0.4]])
+    assert fast.rollouts_to(10) == 10 and fast.rollouts_to(100) == 10 and fast.stable
+    slow = outcome([[100.0], [50.0], [0.01]])
+    assert slow.rollouts_to(100) == 20 and slow.final == pytest.approx(0.01)
+    assert protocol.select([fast, slow]) == (slow, fast)  # the two criteria disagree
+    worse = outcome([[100.0, 100.0], [1.0, 200.0]])
+    assert not worse.stable and worse.final == np.inf and worse.cells()[-1].startswith("unstable")
+    assert not outcome([[100.0], [1.0]], failure="nan").stable
+
+
+def test_viapoint_protocol_on_a_tiny_grid_picks_the_known_winner(monkeypatch):
+    """σ = 1e-3 cannot move θ by the hundreds the via-point needs within 10 updates; σ = 30 can,
+    and annealing or reuse cannot make 1e-3 win. The protocol must pick σ = 30 by both criteria."""
+    monkeypatch.setattr(protocol, "NOISES", (1e-3, 30.0))
+    budget = Budget(150, 15)
+    tried = protocol.search("pi2", "viapoint", budget, runs=3, max_extensions=0)
+    assert len(tried) == 2 * 2 * 3  # noise × anneal × reuse
+    by_final, by_speed = protocol.select(tried)
+    assert by_final.setting.noise_std == 30.0 and by_speed.setting.noise_std == 30.0
+    small = [o for o in tried if o.setting.noise_std == 1e-3]
+    assert all(o.rollouts_to(10) is None for o in small)
+    assert by_final.final < 0.1 * min(o.final for o in small)
+    curve = protocol.robustness("pi2", "viapoint", by_final.setting, budget, runs=2)
+    assert [s for s, _ in curve] == list(protocol.SCALES)
+    assert dict(curve)[1.0].setting == by_final.setting
+
+
+def test_tuned_anneal_reuse_and_updates_reach_the_job():
+    row = TUNED[("pi2", "viapoint")]
+    filled = fill_defaults(TrainConfig())
+    assert filled.anneal == row.get("anneal", False)
+    assert filled.reuse == row.get("reuse", 0)
+    assert filled.updates == row.get("updates", 100)
+    assert filled.noise_std == row["noise_std"]
+    assert fill_defaults(TrainConfig(anneal=False)).anneal is False
+    assert fill_defaults(TrainConfig(reuse=0, updates=7)).reuse == 0
+    job = build(TrainConfig(runs=1))
+    assert job.learner.anneal_updates == (filled.updates if filled.anneal else None)
+    assert job.learner.reuse == filled.reuse
+    assert protocol.tuned_setting("pi2", "viapoint").reuse == filled.reuse
+
+
+def test_tuned_anneal_and_reuse_reach_train_py(tmp_path, train_cli):
+    row = TUNED[("pi2", "viapoint")]
+    result = train_cli("--updates", "3", "--logdir", str(tmp_path), "--no-progress")
+    assert result.returncode == 0, result.stderr
+    (summary,) = tmp_path.glob("*/summary.json")
+    config = json.loads(summary.read_text())["config"]
+    assert (config["anneal"], config["reuse"]) == (row.get("anneal", False), row.get("reuse", 0))
+    result = train_cli("--updates", "3", "--no-anneal", "--logdir", str(tmp_path / "b"))
+    assert result.returncode == 0, result.stderr
+    (summary,) = (tmp_path / "b").glob("*/summary.json")
+    assert json.loads(summary.read_text())["config"]["anneal"] is False
+
+
+def test_pi2_default_viapoint_cuts_the_cost_100x_within_the_measured_budget():
+    """PI² with the default via-point settings (the tuned row), 5 runs per seed: the mean cost
+    is 100× below the start within 150 roll-outs per run (measured: see README, Tests)."""
+    for seed in (0, 1):
+        job = build(TrainConfig(runs=5, seed=seed))
+        history = job.learn()
+        costs = history.costs.cpu().numpy()
+        hit = protocol.Outcome(
+            protocol.tuned_setting("pi2", "viapoint"),
+            np.asarray(history.total_rollouts),
+            costs,
+            history.failure,
+            0.0,
+        )
+        assert hit.stable
+        assert hit.rollouts_to(100) is not None and hit.rollouts_to(100) <= 150
+        assert history.total_rollouts[-1] <= protocol.budget_for("viapoint").rollouts
