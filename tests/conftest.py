@@ -32,7 +32,12 @@ def pi2_for(task, runs: int = 5, seed: int = 0):
     from torchpi2.jobs import TrainConfig, build
 
     config = TrainConfig(
-        task=task.name, runs=runs, seed=seed, noise_std=type(task).default_noise_std
+        task=task.name,
+        runs=runs,
+        seed=seed,
+        noise_std=type(task).default_noise_std,
+        reuse=type(task).default_reuse,
+        anneal=False,
     )
     job = build(config, task)
     return job.learner, job.generator

@@ -14,13 +14,23 @@ from typing import Any
 
 TUNED: dict[tuple[str, str], dict[str, Any]] = {
     ("pi2", "reach"): {"noise_std": 20.0},
-    ("pi2", "viapoint"): {"noise_std": 10.0},
+    ("pi2", "viapoint"): {"noise_std": 10.0, "anneal": True, "reuse": 7, "updates": 186},
     ("reinforce", "reach"): {"noise_std": 2.0, "learning_rate": 0.1},
-    ("reinforce", "viapoint"): {"noise_std": 1.0, "learning_rate": 0.01},
+    ("reinforce", "viapoint"): {
+        "noise_std": 0.0015625,
+        "anneal": True,
+        "learning_rate": 0.0025,
+        "updates": 100,
+    },
     ("gpomdp", "reach"): {"noise_std": 10.0, "learning_rate": 0.1},
-    ("gpomdp", "viapoint"): {"noise_std": 1.0, "learning_rate": 0.01},
+    ("gpomdp", "viapoint"): {
+        "noise_std": 0.0015625,
+        "anneal": True,
+        "learning_rate": 0.0025,
+        "updates": 100,
+    },
     ("enac", "reach"): {"noise_std": 2.0, "learning_rate": 0.1},
-    ("enac", "viapoint"): {"noise_std": 1.0, "learning_rate": 0.01},
+    ("enac", "viapoint"): {"noise_std": 0.1, "anneal": True, "learning_rate": 1.0, "updates": 100},
     # Section 5.3, the d-DOF arm: gradient learners re-tuned per d ("all gradient algorithms
     # required readjusting of learning rates for every example"); `arm` alone is 2 DOFs. PI²
     # has no row: it explores with Arm.default_noise_std (10) whatever d.
@@ -36,7 +46,13 @@ TUNED: dict[tuple[str, str], dict[str, Any]] = {
     ("enac", "arm:2"): {"noise_std": 5.0, "learning_rate": 0.001},
     ("enac", "arm:10"): {"noise_std": 2.0, "learning_rate": 0.01},
     ("enac", "arm:50"): {"noise_std": 5.0, "learning_rate": 0.01},
-    ("power", "viapoint"): {"noise_std": 20.0, "reuse": 5, "task": {"reward_temperature": 100.0}},
+    ("power", "viapoint"): {
+        "noise_std": 10.0,
+        "anneal": True,
+        "reuse": 7,
+        "updates": 186,
+        "task": {"reward_temperature": 100.0},
+    },
     # backprop: Adam's step α in θ units, from a short probe of α between 1 and 100 (10 runs,
     # seed 0; README); the other tasks use its default α = 10 (no exploration, so no noise).
     ("backprop", "arm"): {"learning_rate": 30.0},

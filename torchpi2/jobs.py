@@ -98,7 +98,10 @@ class TrainConfig:
     task: str = option("viapoint", "task of Section 5", choices=tuple(TASKS))
     learner: str = option("pi2", "learning algorithm", choices=tuple(LEARNERS))
     updates: int | None = option(
-        None, "parameter updates, the total when resuming; default: the task's", check=POSITIVE_INT
+        None,
+        f"parameter updates, the total when resuming; {TUNED_DEFAULT} (the protocol's roll-out "
+        "budget), else the task's",
+        check=POSITIVE_INT,
     )
     rollouts: int | None = option(
         None, "roll-outs per update; default: the task's", check=AT_LEAST_TWO
