@@ -52,6 +52,11 @@ def test_cli_smoke_run_writes_tensorboard_and_summary(tmp_path, train_cli):
         assert tag in tags["scalars"]
     assert [e.step for e in events.Images("trajectories")] == [0, 3, 6]
     assert "hyperparameters/text_summary" in tags["tensors"]
+    log10 = events.Scalars("charts/log10_noiseless_cost")  # six decades: a log view too
+    assert log10[-1].value == pytest.approx(float(torch.tensor(noiseless[-1].value).log10()))
+    assert "charts/log10_rollout_cost_mean" in tags["scalars"]
+    for panel in ("trajectories/0_position", "trajectories/1_velocity"):  # one panel per tag
+        assert [e.step for e in events.Images(panel)] == [0, 3, 6]
 
 
 def test_default_run_is_pi2_on_viapoint(tmp_path):
@@ -183,3 +188,13 @@ def test_float32_constant_exploration_annealed_run(tmp_path, train_cli):
     # Linear from the tuned 10 towards 0 over the 20 updates, floored at 10 %.
     assert stds[0] == pytest.approx(10.0) and stds[10] == pytest.approx(5.0)
     assert stds[-1] == pytest.approx(1.0)
+
+
+def test_hparams_booleans_are_logged_as_text(tmp_path):
+    from torchpi2.logging import TensorBoardLogger
+
+    board, seen = TensorBoardLogger(tmp_path), {}
+    board.writer.add_hparams = lambda hparams, metrics, run_name: seen.update(hparams)
+    board.log_hparams({"anneal": True, "progress": False, "noise_std": 10.0, "runs": 2}, {})
+    board.close()
+    assert seen == {"anneal": "True", "progress": "False", "noise_std": 10.0, "runs": 2}

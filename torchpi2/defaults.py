@@ -13,23 +13,33 @@ from __future__ import annotations
 from typing import Any
 
 TUNED: dict[tuple[str, str], dict[str, Any]] = {
-    ("pi2", "reach"): {"noise_std": 20.0},
+    ("pi2", "reach"): {"noise_std": 10.0, "anneal": True, "updates": 200},
     ("pi2", "viapoint"): {"noise_std": 10.0, "anneal": True, "reuse": 7, "updates": 186},
-    ("reinforce", "reach"): {"noise_std": 2.0, "learning_rate": 0.1},
+    ("reinforce", "reach"): {
+        "noise_std": 20.0,
+        "anneal": False,
+        "learning_rate": 0.05,
+        "updates": 200,
+    },
     ("reinforce", "viapoint"): {
         "noise_std": 0.0015625,
         "anneal": True,
         "learning_rate": 0.0025,
         "updates": 100,
     },
-    ("gpomdp", "reach"): {"noise_std": 10.0, "learning_rate": 0.1},
+    ("gpomdp", "reach"): {
+        "noise_std": 50.0,
+        "anneal": False,
+        "learning_rate": 0.05,
+        "updates": 200,
+    },
     ("gpomdp", "viapoint"): {
         "noise_std": 0.0015625,
         "anneal": True,
         "learning_rate": 0.0025,
         "updates": 100,
     },
-    ("enac", "reach"): {"noise_std": 2.0, "learning_rate": 0.1},
+    ("enac", "reach"): {"noise_std": 10.0, "anneal": True, "learning_rate": 0.01, "updates": 200},
     ("enac", "viapoint"): {"noise_std": 0.1, "anneal": True, "learning_rate": 1.0, "updates": 100},
     # Section 5.3, the d-DOF arm: gradient learners re-tuned per d ("all gradient algorithms
     # required readjusting of learning rates for every example"); `arm` alone is 2 DOFs. PI²
