@@ -196,6 +196,7 @@ def figure_panels(figure: Figure, dpi: int = 100) -> list[tuple[str, np.ndarray]
         x0, x1 = max(int(box.x0), 0), min(int(np.ceil(box.x1)), image.shape[1])
         y0, y1 = max(height - int(np.ceil(box.y1)), 0), min(height - int(box.y0), height)
         label = ax.get_title() or ax.get_ylabel() or str(i)
-        name = "".join(c if c.isalnum() else "_" for c in label.split("[")[0].strip()).lower()
+        words = "".join(c if c.isalnum() else " " for c in label.split("[")[0]).split()
+        name = "_".join(words).lower()
         panels.append((f"{i}_{name}" if name else str(i), image[y0:y1, x0:x1].copy()))
     return panels
