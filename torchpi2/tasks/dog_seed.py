@@ -55,12 +55,15 @@ def ease(keyframes: Keyframes, times: Tensor) -> Tensor:
     return kp[j] + s * (kp[j + 1] - kp[j])
 
 
-def seed_foot_targets(times: Tensor) -> Tensor:
-    """Foot positions ``[T, 4, 3]`` in the torso frame of the seed movement (:data:`LEG_NAMES`)."""
+def seed_foot_targets(
+    times: Tensor, front: Keyframes = FRONT_KEYFRAMES, hind: Keyframes = HIND_KEYFRAMES
+) -> Tensor:
+    """Foot positions ``[T, 4, 3]`` in the torso frame of the seed movement (:data:`LEG_NAMES`)
+    planned by the ``front`` and ``hind`` keyframes."""
     feet = []
     for leg in qd.LEG_NAMES:
         sx, sy = qd.leg_signs(leg)
-        xz = ease(FRONT_KEYFRAMES if sx > 0 else HIND_KEYFRAMES, times)
+        xz = ease(front if sx > 0 else hind, times)
         r = torch.linalg.vector_norm(xz, dim=-1, keepdim=True)
         xz = xz * (REACH / r).clamp(max=1.0)
         y = torch.full_like(xz[:, :1], sy * (qd.HIP_Y + qd.HIP_LINK_Y))
@@ -102,22 +105,34 @@ def seed_dmp(joint_goal: Tensor, duration: float, dt: float, n_basis: int, **kw)
     )
 
 
-def seed_behaviour(duration: float = 1.0, dt: float = 0.01, n_basis: int = 50) -> Seed:
+def seed_behaviour(
+    duration: float = 1.0,
+    dt: float = 0.01,
+    n_basis: int = 50,
+    front: Keyframes = FRONT_KEYFRAMES,
+    hind: Keyframes = HIND_KEYFRAMES,
+) -> Seed:
     """Seed jump: keyframed feet → IK on the four-foot chain → DMP fit (cached per process).
 
     IK starts every time step from the stand pose (a local solution with the knees bent
     backwards). Velocities for the fit are central differences of the IK angles, from the stand
-    pose at t = 0.
+    pose at t = 0. ``front``, ``hind``: the keyframes (default: the task's seed).
     """
-    return _seed_behaviour(float(duration), float(dt), int(n_basis))
+    keys = (
+        tuple((float(t), (float(x), float(z))) for t, (x, z) in front),
+        tuple((float(t), (float(x), float(z))) for t, (x, z) in hind),
+    )
+    return _seed_behaviour(float(duration), float(dt), int(n_basis), *keys)
 
 
 @functools.lru_cache(maxsize=8)
-def _seed_behaviour(duration: float, dt: float, n_basis: int) -> Seed:
+def _seed_behaviour(
+    duration: float, dt: float, n_basis: int, front: Keyframes, hind: Keyframes
+) -> Seed:
     chain = KinematicChain(qd.URDF_PATH, qd.FOOT_LINKS, dtype=torch.float64)
     steps = round(duration / dt)
     all_times = torch.arange(steps + 1, dtype=torch.float64) * dt  # 0, dt, ..., T dt
-    targets = seed_foot_targets(all_times)
+    targets = seed_foot_targets(all_times, front, hind)
     stand = torch.tensor(qd.STAND_POSE, dtype=torch.float64)
     q, err = inverse_kinematics(
         chain, targets, stand.expand(steps + 1, -1), tol=1e-7, return_error=True
