@@ -1,10 +1,12 @@
 """Tuned settings per learner and task: the one table ``train.py`` and the experiments use.
 
-Chosen by ``experiments/tune.py`` (results in ``experiments/results/tuning_{task}.md``, and
-``tuning_arm_{d}.md`` for the d-DOF arm, whose rows are keyed ``"arm:{d}"``), as the paper did:
-"exploration noise and, when applicable, learning rates were tuned for every individual
-algorithm". PI² is tuned in its noise only, and by default uses the task's noise; on the arm it
-has no row at all, so its settings are the same for every d, as in the paper.
+The ``reach`` and ``viapoint`` rows are what the comparison protocol chose
+(``torchpi2/protocol.py``, ``python experiments/tune.py --task T``; every setting tried in
+``experiments/results/protocol_{task}.md``, the rows in ``protocol_{task}.json``): noise std,
+annealing, reuse, learning rate, and ``updates``, the budget's number of updates for that reuse,
+so ``train.py --task T --learner L`` runs the reported setting. The arm rows, keyed
+``"arm:{d}"``, come from the earlier noise / learning-rate sweep (``tuning_arm_{d}.md``); PI²
+has no arm row, so its settings are the same for every d, as in the paper.
 Noise is the exploration std in θ units; learning rates are in θ² per unit of cost.
 """
 
@@ -67,7 +69,8 @@ TUNED: dict[tuple[str, str], dict[str, Any]] = {
     # seed 0; README); the other tasks use its default α = 10 (no exploration, so no noise).
     ("backprop", "arm"): {"learning_rate": 30.0},
 }
-"""(learner, task) → {"noise_std": σ, "learning_rate": α, "reuse": k, "task": {task options}};
+"""(learner, task) → {"noise_std": σ, "learning_rate": α, "anneal": bool, "reuse": k,
+"updates": U, "task": {task options}};
 absent keys use the task's defaults. PoWER's row sets the via-point reward's λ (r̃ = exp(-r/λ))."""
 
 
