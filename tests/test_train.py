@@ -66,7 +66,10 @@ def test_default_run_is_pi2_on_viapoint(tmp_path):
 
 
 def test_resume_equals_uninterrupted(tmp_path):
-    base = dict(task="viapoint", runs=2, seed=4, reuse=3, logdir=str(tmp_path), progress=False)
+    # No annealing: its schedule spans the first run's updates (a resume holds it at 10 %).
+    base = dict(
+        task="viapoint", runs=2, seed=4, reuse=3, anneal=False, logdir=str(tmp_path), progress=False
+    )
     full = train(TrainConfig(updates=8, save=str(tmp_path / "full.pt"), **base))
     train(TrainConfig(updates=3, save=str(tmp_path / "part.pt"), **base))
     resumed = train(
