@@ -98,7 +98,10 @@ class TrainConfig:
     task: str = option("viapoint", "task of Section 5", choices=tuple(TASKS))
     learner: str = option("pi2", "learning algorithm", choices=tuple(LEARNERS))
     updates: int | None = option(
-        None, "parameter updates, the total when resuming; default: the task's", check=POSITIVE_INT
+        None,
+        f"parameter updates, the total when resuming; {TUNED_DEFAULT} (the protocol's roll-out "
+        "budget), else the task's",
+        check=POSITIVE_INT,
     )
     rollouts: int | None = option(
         None, "roll-outs per update; default: the task's", check=AT_LEAST_TWO
@@ -131,10 +134,11 @@ class TrainConfig:
         "default: the learner's (active; constant for pi2cma, pibb, cmaes)",
         choices=MODES,
     )
-    anneal: bool = option(
-        False,
+    anneal: bool | None = option(
+        None,
         "anneal the noise std as σ·max(0.1, (U − u)/U) over the U updates (the authors' "
-        "schedule: 10% from 90% of the updates on)",
+        f"schedule: 10% from 90% of the updates on), or not (--no-anneal); {TUNED_DEFAULT}, "
+        "else not",
     )
     init_std: float = option(
         0.1,
@@ -236,7 +240,9 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
     default_reuse = task_cls.default_reuse if learner_cls.supports_reuse else 0
     filled = dataclasses.replace(
         config,
-        updates=task_cls.default_updates if config.updates is None else config.updates,
+        updates=table.get("updates", task_cls.default_updates)
+        if config.updates is None
+        else config.updates,
         rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
         noise_std=table.get(
             "noise_std", learner_cls.default_noise_std or task_cls.default_noise_std
@@ -247,6 +253,7 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
         if config.exploration is None
         else config.exploration,
         reuse=int(table.get("reuse", default_reuse)) if config.reuse is None else config.reuse,
+        anneal=bool(table.get("anneal", False)) if config.anneal is None else config.anneal,
         learning_rate=table.get("learning_rate")
         if config.learning_rate is None
         else config.learning_rate,
@@ -289,6 +296,7 @@ def differentiable_defaults(config: TrainConfig, table: dict[str, Any]) -> Train
         config,
         updates=task_cls.default_updates if config.updates is None else config.updates,
         exploration="active",
+        anneal=False,
         learning_rate=table.get("learning_rate")
         if config.learning_rate is None
         else config.learning_rate,
