@@ -71,17 +71,23 @@ def learn(
     seed: int,
     noise_std: float | None,
     track: bool = True,
-    exploration: str = "active",
+    exploration: str | None = None,
+    algorithm: str = "pi2",
 ) -> dict:
-    """``runs`` PI² runs with the task's defaults, learned as one batch (``exploration``: the
-    :class:`~torchpi2.jobs.TrainConfig` field).
+    """``runs`` runs of the learner ``algorithm`` (PI²) with its defaults, learned as one batch
+    (``exploration``: the :class:`~torchpi2.jobs.TrainConfig` field; None: the learner's).
 
     Returns the config, the learner, noiseless costs ``[U + 1, R]``, trials after each update
     ``[U + 1]``, with ``track`` the jump distance of the noiseless θ ``[U + 1, R]``, and the time
     spent in the updates (ask, roll-outs, tell, noiseless evaluation) in seconds.
     """
     config = TrainConfig(
-        task="dog", runs=runs, seed=seed, noise_std=noise_std, exploration=exploration
+        task="dog",
+        learner=algorithm,
+        runs=runs,
+        seed=seed,
+        noise_std=noise_std,
+        exploration=exploration,
     )
     job = build(config, task=task)
     tracker = TrackDistance(task, job.learner) if track else None

@@ -123,14 +123,18 @@ class TrainConfig:
     task: str = option("viapoint", "task of Section 5", choices=tuple(TASKS))
     learner: str = option("pi2", "learning algorithm", choices=tuple(LEARNERS))
     updates: int | None = option(
-        None, "parameter updates, the total when resuming; default: the task's", check=POSITIVE_INT
+        None,
+        f"parameter updates, the total when resuming; {TUNED_DEFAULT} (the protocol's roll-out "
+        "budget), else the task's",
+        check=POSITIVE_INT,
     )
     rollouts: int | None = option(
         None, "roll-outs per update; default: the task's", check=AT_LEAST_TWO
     )
     noise_std: float | None = option(
         None,
-        f"exploration noise std in θ units; {TUNED_DEFAULT}, else the task's",
+        f"exploration noise std in θ units; {TUNED_DEFAULT}, else the learner's initial std "
+        "(pi2cma, pibb, cmaes: 300 for every task), else the task's",
         check=POSITIVE,
         metavar="SIGMA",
     )
@@ -148,16 +152,18 @@ class TrainConfig:
         check=NON_NEGATIVE_INT,
         metavar="K",
     )
-    exploration: str = option(
-        "active",
+    exploration: str | None = option(
+        None,
         "active: noise on the most active basis function, held while it stays most active "
-        "(the paper's); constant: noise on all basis functions, held for the roll-out",
+        "(the paper's); constant: noise on all basis functions, held for the roll-out; "
+        "default: the learner's (active; constant for pi2cma, pibb, cmaes)",
         choices=MODES,
     )
-    anneal: bool = option(
-        False,
+    anneal: bool | None = option(
+        None,
         "anneal the noise std as σ·max(0.1, (U − u)/U) over the U updates (the authors' "
-        "schedule: 10% from 90% of the updates on)",
+        f"schedule: 10% from 90% of the updates on), or not (--no-anneal); {TUNED_DEFAULT}, "
+        "else not",
     )
     init_std: float = option(
         0.1,
@@ -312,12 +318,20 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
     default_reuse = task_cls.default_reuse if learner_cls.supports_reuse else 0
     filled = dataclasses.replace(
         config,
-        updates=task_cls.default_updates if config.updates is None else config.updates,
+        updates=table.get("updates", task_cls.default_updates)
+        if config.updates is None
+        else config.updates,
         rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
-        noise_std=table.get("noise_std", task_cls.default_noise_std)
+        noise_std=table.get(
+            "noise_std", learner_cls.default_noise_std or task_cls.default_noise_std
+        )
         if config.noise_std is None
         else config.noise_std,
+        exploration=learner_cls.default_exploration
+        if config.exploration is None
+        else config.exploration,
         reuse=int(table.get("reuse", default_reuse)) if config.reuse is None else config.reuse,
+        anneal=bool(table.get("anneal", False)) if config.anneal is None else config.anneal,
         learning_rate=table.get("learning_rate")
         if config.learning_rate is None
         else config.learning_rate,
@@ -348,7 +362,7 @@ def differentiable_defaults(config: TrainConfig, table: dict[str, Any]) -> Train
             ("noise_std", config.noise_std is not None),
             ("reuse", config.reuse not in (None, 0)),
             ("anneal", config.anneal),
-            ("exploration", config.exploration != "active"),
+            ("exploration", config.exploration not in (None, "active")),
         )
         if bad
     ]
@@ -359,6 +373,8 @@ def differentiable_defaults(config: TrainConfig, table: dict[str, Any]) -> Train
     return dataclasses.replace(
         config,
         updates=task_cls.default_updates if config.updates is None else config.updates,
+        exploration="active",
+        anneal=False,
         learning_rate=table.get("learning_rate")
         if config.learning_rate is None
         else config.learning_rate,

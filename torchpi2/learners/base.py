@@ -183,6 +183,11 @@ class Learner(ABC):
     supports_reuse: ClassVar[bool] = True
     uses_log_reward: ClassVar[bool] = False
     """True for learners that need the task's probability-like reward (``log_reward=``)."""
+    default_exploration: ClassVar[str] = "active"
+    """The exploration mode ``train.py`` uses when none is given."""
+    default_noise_std: ClassVar[float | None] = None
+    """Exploration std ``train.py`` uses for every task when none is given and none is tuned
+    (None: the task's)."""
     differentiates: ClassVar[bool] = False
     """True for learners that differentiate the objective (they need a differentiable task)."""
 
