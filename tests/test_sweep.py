@@ -1,0 +1,67 @@
+"""Sweeps on Ray Tune give the same results as the local path; failures are results."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from torchpi2.jobs import TrainConfig
+from torchpi2.sweep import run_trials
+
+GRID = [
+    TrainConfig(task="viapoint", noise_std=5.0, runs=2, updates=6, progress=False),
+    TrainConfig(task="viapoint", noise_std=40.0, runs=2, updates=6, progress=False),
+    # A learning rate this large overflows the cost within a few updates: a diverged trial.
+    TrainConfig(
+        task="viapoint", learner="reinforce", noise_std=1.0, learning_rate=1e15, runs=2, updates=6
+    ),
+]
+
+
+def table(results) -> list[str]:
+    """What a results table shows of each trial (status, roll-outs, final cost mean ± std, to the
+    digits the README prints). The last bits of a cost can differ between the two paths: Ray's
+    workers run torch on one thread."""
+    return [
+        f"{r.status} | {r.total_rollouts[-1]} | {r.costs[-1].mean():.4g} ± {r.costs[-1].std():.2g}"
+        for r in results
+    ]
+
+
+def best(results) -> int:
+    """The selection rule of the experiments: lowest mean final cost among trials that ran."""
+    finals = [r.costs[-1].mean() if r.ok else np.inf for r in results]
+    return int(np.argmin(finals))
+
+
+@pytest.fixture(scope="module")
+def ray_session():
+    import ray
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def test_ray_and_local_sweeps_agree(ray_session, tmp_path):
+    local = run_trials(GRID)
+    remote = run_trials(GRID, ray=True, storage=tmp_path, name="grid")
+    assert table(remote) == table(local)
+    assert best(remote) == best(local) == 1  # the larger noise std is faster on 6 updates
+    assert [r.ok for r in local] == [True, True, False]
+    assert local[2].status.startswith("diverged: update")
+    for a, b in zip(local[:2], remote[:2], strict=True):
+        np.testing.assert_allclose(b.costs, a.costs, rtol=1e-12)
+        np.testing.assert_allclose(b.theta, a.theta, rtol=1e-12)
+    # A sweep's state stays in its folder: it can be restored and gives the same results.
+    again = run_trials(GRID, ray=True, storage=tmp_path, name="grid", resume=True)
+    assert table(again) == table(local)
+
+
+def test_resume_needs_a_sweep_and_ray_options_need_ray(ray_session, tmp_path):
+    with pytest.raises(RuntimeError, match="no Ray Tune sweep to resume"):
+        run_trials(GRID, ray=True, storage=tmp_path, name="nothing", resume=True)
+    with pytest.raises(ValueError, match="need ray=True"):
+        run_trials(GRID, scheduler="asha")
+    with pytest.raises(ValueError, match="unknown scheduler"):
+        run_trials(GRID, ray=True, scheduler="hyperband")

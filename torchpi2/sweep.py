@@ -1,0 +1,264 @@
+"""Sweeps of many job settings, on this machine or on Ray Tune (``pip install 'torchpi2[sweep]'``).
+
+A *trial* is one :class:`~torchpi2.jobs.TrainConfig`: one setting of one learner on one task,
+its R seeded runs learned as one batch (batching inside a trial is faster than one seed per
+trial). :func:`run_trials` runs a list of them and returns one :class:`TrialResult` each, in the
+same order, whichever engine ran them:
+
+- locally (the default): one after the other in this process;
+- on Ray Tune (``ray=True``): each trial is a Ray Tune trial that reports its learning curve
+  after every update (``tune.report``: the noiseless cost, its log10 and the roll-outs so far,
+  and the cost of every run), so Ray's result table and TensorBoard logs work, and an ASHA or
+  median-stopping scheduler can end hopeless settings early (off by default, so that tables stay
+  exact). ``address`` joins an existing cluster (``ray start --head`` / ``ray start --address``);
+  without it Ray starts locally on every core of this machine. An interrupted sweep continues
+  with ``resume=True`` (Ray Tune's restore) in the same ``storage``.
+
+A trial whose update fails (a NaN cost, a diverging learning rate) or raises is recorded as
+diverged; it does not stop the sweep. Results of both engines go through the same reporting
+(:mod:`torchpi2.report`), so the tables are the same.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from torch import Tensor
+
+from torchpi2.jobs import TrainConfig, build
+from torchpi2.learners import Callback, History, Learner
+
+SCHEDULERS = ("none", "asha", "median")
+METRIC = "log10_cost"
+"""What a scheduler compares: log10 of the mean noiseless cost (lower is better)."""
+
+
+@dataclass
+class TrialResult:
+    """One trial's learning curve and how it ended.
+
+    Attributes:
+        config: the trial's settings (as given, before the defaults are filled in).
+        total_rollouts: ``[U + 1]`` roll-outs per run after each update (0 first).
+        costs: ``[U + 1, R]`` noiseless cost per update and run, initial first.
+        wall_time_s: seconds spent in updates.
+        status: ``"ok"``, ``"diverged: ..."`` (a failed update or an error) or ``"stopped early"``
+            (by a scheduler).
+        theta: ``[R, d, p]`` the runs' θ at the end (``None`` if the trial could not start).
+    """
+
+    config: TrainConfig
+    total_rollouts: np.ndarray
+    costs: np.ndarray
+    wall_time_s: float
+    status: str
+    theta: np.ndarray | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+Report = Callable[[int, int, Tensor], None]
+"""``report(update, total_rollouts, cost [R])``: one point of a learning curve."""
+
+
+class _Reporter(Callback):
+    def __init__(self, report: Report) -> None:
+        self.report = report
+
+    def after_update(self, learner: Learner, metrics: dict[str, Any], history: History) -> None:
+        self.report(learner.updates, learner.total_rollouts, metrics["cost"])
+
+
+def run_trial(config: TrainConfig, report: Report | None = None) -> TrialResult:
+    """Learn one trial in this process; ``report`` receives the initial point and every update."""
+    try:
+        job = build(config)
+        history = History()
+        history.record(job.learner.evaluate(job.task), job.learner.total_rollouts)
+        callbacks = []
+        if report is not None:
+            report(0, 0, history.cost[0])
+            callbacks.append(_Reporter(report))
+        history = job.learn(callbacks=callbacks, history=history)
+    except Exception as err:  # a trial that cannot run is a result, not the end of a sweep
+        empty = np.zeros((0, max(config.runs, 1)))
+        return TrialResult(config, np.zeros(0), empty, 0.0, f"diverged: {err}")
+    status = "ok" if history.failure is None else f"diverged: {history.failure}"
+    costs = history.costs.cpu().numpy()
+    if status == "ok" and not np.isfinite(costs).all():
+        status = "diverged: non-finite cost"
+    return TrialResult(
+        config,
+        np.asarray(history.total_rollouts),
+        costs,
+        history.wall_time_s,
+        status,
+        job.learner.theta.detach().cpu().numpy(),
+    )
+
+
+def run_trials(
+    configs: Sequence[TrainConfig],
+    *,
+    ray: bool = False,
+    address: str | None = None,
+    scheduler: str = "none",
+    storage: str | Path = "ray_results",
+    name: str = "sweep",
+    resume: bool = False,
+) -> list[TrialResult]:
+    """Run every trial; one result per config, in order (see the module docstring)."""
+    if scheduler not in SCHEDULERS:
+        raise ValueError(f"unknown scheduler {scheduler!r}; choose from {', '.join(SCHEDULERS)}")
+    if not ray:
+        if address is not None or scheduler != "none" or resume:
+            raise ValueError("address, scheduler and resume need ray=True (--ray)")
+        return [run_trial(config) for config in configs]
+    return _run_on_ray(list(configs), address, scheduler, Path(storage), name, resume)
+
+
+# ------------------------------------------------------------------------ Ray Tune
+
+
+def _tune_report(update: int, total_rollouts: int, cost: Tensor) -> None:
+    """``tune.report`` of one curve point: the mean cost, its log10 and each run's cost."""
+    from ray import tune
+
+    cost = cost.detach().cpu().double()
+    mean = float(cost.mean())
+    values = {
+        "update": update,
+        "total_rollouts": total_rollouts,
+        "noiseless_cost": mean,
+        METRIC: math.log10(mean) if mean > 0 else -math.inf,
+    }
+    values.update({f"cost_run_{r}": float(c) for r, c in enumerate(cost.tolist())})
+    tune.report(values)
+
+
+def _trainable(space: dict[str, Any]) -> None:
+    """A Ray Tune trial: learn ``space["config"]`` and report every update."""
+    from ray import tune
+
+    result = run_trial(TrainConfig(**space["config"]), _tune_report)
+    final = {"update": -1, "status": result.status, METRIC: math.inf}  # how it ended
+    if result.theta is not None:
+        final["theta"] = result.theta.tolist()
+    tune.report(final)
+
+
+def _run_on_ray(
+    configs: list[TrainConfig],
+    address: str | None,
+    scheduler: str,
+    storage: Path,
+    name: str,
+    resume: bool,
+) -> list[TrialResult]:
+    try:
+        import ray
+        from ray import tune
+        from ray.tune.schedulers import ASHAScheduler, MedianStoppingRule
+    except ImportError as err:
+        raise RuntimeError(
+            "--ray needs Ray Tune: pip install 'torchpi2[sweep]' (or 'ray[tune]')"
+        ) from err
+    if not ray.is_initialized():
+        kwargs = {"address": address} if address else {}
+        ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
+    path = storage.resolve() / name
+    trainable = tune.with_resources(_trainable, {"cpu": 1})
+    if resume:
+        if not tune.Tuner.can_restore(str(path)):
+            raise RuntimeError(f"no Ray Tune sweep to resume at {path}")
+        tuner = tune.Tuner.restore(str(path), trainable, resume_errored=False)
+    else:
+        stopper = {
+            "none": None,
+            "asha": ASHAScheduler(time_attr="update", grace_period=10, reduction_factor=3),
+            "median": MedianStoppingRule(time_attr="update", grace_period=10),
+        }[scheduler]
+        space = {"config": tune.grid_search([dataclasses.asdict(c) for c in configs])}
+        tuner = tune.Tuner(
+            trainable,
+            param_space=space,
+            tune_config=tune.TuneConfig(metric=METRIC, mode="min", scheduler=stopper),
+            run_config=tune.RunConfig(name=name, storage_path=str(storage.resolve()), verbose=0),
+        )
+    grid = tuner.fit()
+    by_config = {}
+    for result in grid:
+        by_config[repr(TrainConfig(**result.config["config"]))] = result
+    return [_from_ray(config, by_config.get(repr(config))) for config in configs]
+
+
+def _from_ray(config: TrainConfig, result: Any) -> TrialResult:
+    """A :class:`TrialResult` from a Ray Tune result (its reports are the curve)."""
+    if result is None:
+        return TrialResult(config, np.zeros(0), np.zeros((0, config.runs)), 0.0, "diverged: lost")
+    frame = result.metrics_dataframe
+    if result.error is not None or frame is None:
+        return TrialResult(config, np.zeros(0), np.zeros((0, config.runs)), 0.0, "diverged: error")
+    status_rows = frame["update"] < 0
+    frame_ok = frame[~status_rows]
+    costs = frame_ok[[f"cost_run_{r}" for r in range(config.runs)]].to_numpy()
+    rollouts = frame_ok["total_rollouts"].to_numpy().astype(int)
+    seconds = float(frame_ok["time_this_iter_s"].sum()) if "time_this_iter_s" in frame else 0.0
+    final = result.metrics if result.metrics.get("update") == -1 else None
+    if final is None:  # a scheduler ended it before its last report
+        status, theta = "stopped early", None
+    else:
+        status = str(final["status"])
+        theta = np.asarray(final["theta"]) if "theta" in final else None
+    return TrialResult(config, rollouts, costs, seconds, status, theta)
+
+
+# ---------------------------------------------------------------------- the shell
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The sweep flags of the experiment scripts."""
+    group = parser.add_argument_group("sweep engine")
+    group.add_argument("--ray", action="store_true", help="run the trials on Ray Tune")
+    group.add_argument(
+        "--ray-address",
+        metavar="ADDR",
+        help="join an existing Ray cluster (ray start --head); implies --ray",
+    )
+    group.add_argument(
+        "--scheduler",
+        choices=SCHEDULERS,
+        default="none",
+        help="Ray Tune: end hopeless settings early (asha, median); none runs the full grid",
+    )
+    group.add_argument(
+        "--ray-dir", default="ray_results", metavar="DIR", help="Ray Tune's results folder"
+    )
+    group.add_argument(
+        "--ray-resume", action="store_true", help="continue an interrupted Ray Tune sweep"
+    )
+
+
+def run_from_args(
+    configs: Sequence[TrainConfig], args: argparse.Namespace, name: str
+) -> list[TrialResult]:
+    """:func:`run_trials` with the flags of :func:`add_arguments`."""
+    use_ray = args.ray or args.ray_address is not None or args.ray_resume
+    return run_trials(
+        configs,
+        ray=use_ray,
+        address=args.ray_address,
+        scheduler=args.scheduler,
+        storage=args.ray_dir,
+        name=name,
+        resume=args.ray_resume,
+    )
