@@ -1,10 +1,12 @@
 """Tuned settings per learner and task: the one table ``train.py`` and the experiments use.
 
-Chosen by ``experiments/tune.py`` (results in ``experiments/results/tuning_{task}.md``, and
-``tuning_arm_{d}.md`` for the d-DOF arm, whose rows are keyed ``"arm:{d}"``), as the paper did:
-"exploration noise and, when applicable, learning rates were tuned for every individual
-algorithm". PI² is tuned in its noise only, and by default uses the task's noise; on the arm it
-has no row at all, so its settings are the same for every d, as in the paper.
+The ``reach`` and ``viapoint`` rows are what the comparison protocol chose
+(``torchpi2/protocol.py``, ``python experiments/tune.py --task T``; every setting tried in
+``experiments/results/protocol_{task}.md``, the rows in ``protocol_{task}.json``): noise std,
+annealing, reuse, learning rate, and ``updates``, the budget's number of updates for that reuse,
+so ``train.py --task T --learner L`` runs the reported setting. The arm rows, keyed
+``"arm:{d}"``, come from the earlier noise / learning-rate sweep (``tuning_arm_{d}.md``); PI²
+has no arm row, so its settings are the same for every d, as in the paper.
 Noise is the exploration std in θ units; learning rates are in θ² per unit of cost.
 """
 
@@ -13,14 +15,34 @@ from __future__ import annotations
 from typing import Any
 
 TUNED: dict[tuple[str, str], dict[str, Any]] = {
-    ("pi2", "reach"): {"noise_std": 20.0},
-    ("pi2", "viapoint"): {"noise_std": 10.0},
-    ("reinforce", "reach"): {"noise_std": 2.0, "learning_rate": 0.1},
-    ("reinforce", "viapoint"): {"noise_std": 1.0, "learning_rate": 0.01},
-    ("gpomdp", "reach"): {"noise_std": 10.0, "learning_rate": 0.1},
-    ("gpomdp", "viapoint"): {"noise_std": 1.0, "learning_rate": 0.01},
-    ("enac", "reach"): {"noise_std": 2.0, "learning_rate": 0.1},
-    ("enac", "viapoint"): {"noise_std": 1.0, "learning_rate": 0.01},
+    ("pi2", "reach"): {"noise_std": 10.0, "anneal": True, "updates": 200},
+    ("pi2", "viapoint"): {"noise_std": 10.0, "anneal": True, "reuse": 7, "updates": 186},
+    ("reinforce", "reach"): {
+        "noise_std": 20.0,
+        "anneal": False,
+        "learning_rate": 0.05,
+        "updates": 200,
+    },
+    ("reinforce", "viapoint"): {
+        "noise_std": 0.0015625,
+        "anneal": True,
+        "learning_rate": 0.0025,
+        "updates": 100,
+    },
+    ("gpomdp", "reach"): {
+        "noise_std": 50.0,
+        "anneal": False,
+        "learning_rate": 0.05,
+        "updates": 200,
+    },
+    ("gpomdp", "viapoint"): {
+        "noise_std": 0.0015625,
+        "anneal": True,
+        "learning_rate": 0.0025,
+        "updates": 100,
+    },
+    ("enac", "reach"): {"noise_std": 10.0, "anneal": True, "learning_rate": 0.01, "updates": 200},
+    ("enac", "viapoint"): {"noise_std": 0.1, "anneal": True, "learning_rate": 1.0, "updates": 100},
     # Section 5.3, the d-DOF arm: gradient learners re-tuned per d ("all gradient algorithms
     # required readjusting of learning rates for every example"); `arm` alone is 2 DOFs. PI²
     # has no row: it explores with Arm.default_noise_std (10) whatever d.
@@ -36,12 +58,19 @@ TUNED: dict[tuple[str, str], dict[str, Any]] = {
     ("enac", "arm:2"): {"noise_std": 5.0, "learning_rate": 0.001},
     ("enac", "arm:10"): {"noise_std": 2.0, "learning_rate": 0.01},
     ("enac", "arm:50"): {"noise_std": 5.0, "learning_rate": 0.01},
-    ("power", "viapoint"): {"noise_std": 20.0, "reuse": 5, "task": {"reward_temperature": 100.0}},
+    ("power", "viapoint"): {
+        "noise_std": 10.0,
+        "anneal": True,
+        "reuse": 7,
+        "updates": 186,
+        "task": {"reward_temperature": 100.0},
+    },
     # backprop: Adam's step α in θ units, from a short probe of α between 1 and 100 (10 runs,
     # seed 0; README); the other tasks use its default α = 10 (no exploration, so no noise).
     ("backprop", "arm"): {"learning_rate": 30.0},
 }
-"""(learner, task) → {"noise_std": σ, "learning_rate": α, "reuse": k, "task": {task options}};
+"""(learner, task) → {"noise_std": σ, "learning_rate": α, "anneal": bool, "reuse": k,
+"updates": U, "task": {task options}};
 absent keys use the task's defaults. PoWER's row sets the via-point reward's λ (r̃ = exp(-r/λ))."""
 
 

@@ -9,25 +9,33 @@ from torchpi2.learners.base import (
     NonFiniteCostError,
     UpdateError,
 )
+from torchpi2.learners.cmaes import CMAES
+from torchpi2.learners.covariance import CovarianceLearner
 from torchpi2.learners.enac import ENAC
 from torchpi2.learners.gpomdp import GPOMDP
 from torchpi2.learners.gradient import GradientLearner
 from torchpi2.learners.pi2 import PI2
+from torchpi2.learners.pi2cma import PI2CMA
+from torchpi2.learners.pibb import PIBB
 from torchpi2.learners.power import PoWER
 from torchpi2.learners.reinforce import Reinforce
 
 LEARNERS: dict[str, type[Learner]] = {
-    cls.name: cls for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER, Backprop)
+    cls.name: cls for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER, Backprop, PI2CMA, PIBB, CMAES)
 }
 """Learner classes by their ``--learner`` name."""
 
 __all__ = [
+    "CMAES",
     "ENAC",
     "GPOMDP",
     "LEARNERS",
     "PI2",
+    "PI2CMA",
+    "PIBB",
     "Backprop",
     "Callback",
+    "CovarianceLearner",
     "Exploration",
     "GradientLearner",
     "History",
