@@ -33,11 +33,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
-from torchpi2 import protocol
+from torchpi2 import protocol, sweep
 from torchpi2.jobs import build
 from torchpi2.logging import TensorBoardLogger
 from torchpi2.plots import arm_paths, stroboscopic_arm
-from torchpi2.report import curve, log_curves, rollouts_to, save_curves, significant
+from torchpi2.report import log_curves, rollouts_to, save_curves, significant
 from torchpi2.tasks import THETA_SCALE
 
 LEARNERS = ("pi2", "reinforce", "gpomdp", "enac")
@@ -65,29 +65,39 @@ These change the absolute cost (ours and the paper's differ by a d-dependent fac
 learner is better: compare the ratios between learners."""
 
 
-def run(name: str, dof: int, runs: int, budget: int, seed: int) -> dict:
-    """Learn the ``dof``-DOF arm with ``name``'s settings; curves, final movement and timing.
+def run(
+    names: list[str], dof: int, runs: int, budget: int, seed: int, engine: sweep.Engine
+) -> dict[str, dict]:
+    """Learn the ``dof``-DOF arm with each learner's settings, one trial per learner on
+    ``engine``; curves, final movement and timing.
 
     A failed update (a diverging gradient learner) ends that learner's run; its curve is kept up
     to the last good update and the table says where it stopped.
     """
-    setting = protocol.tuned_setting(name, "arm", dof)
-    job = build(protocol.config(name, "arm", setting, protocol.Budget(budget, 15), runs, seed, dof))
-    history = job.learn()
-    task = job.task
-    with torch.no_grad():
-        final = task.rollout(job.learner.theta[0][None])
-        initial = task.rollout(task.initial_theta()[None])
-    return {
-        "setting": setting,
-        "config": job.config,
-        "curve": curve(history),
-        "final": final,
-        "initial": initial,
-        "task": task,
-        "seconds": history.wall_time_s,
-        "failed": history.failure,
+    settings = {n: protocol.tuned_setting(n, "arm", dof) for n in names}
+    configs = {
+        n: protocol.config(n, "arm", s, protocol.Budget(budget, 15), runs, seed, dof)
+        for n, s in settings.items()
     }
+    trials = engine.run(list(configs.values()), f"arm-{dof}")
+    task = build(configs[names[0]]).task
+    results = {}
+    for name, trial in zip(names, trials, strict=True):
+        theta = torch.as_tensor(trial.theta, dtype=task.dmp.dtype)
+        with torch.no_grad():
+            final = task.rollout(theta[0][None])
+            initial = task.rollout(task.initial_theta()[None])
+        results[name] = {
+            "setting": settings[name],
+            "config": configs[name],
+            "curve": (trial.total_rollouts, trial.costs),
+            "final": final,
+            "initial": initial,
+            "task": task,
+            "seconds": trial.wall_time_s,
+            "failed": None if trial.ok else trial.status,
+        }
+    return results
 
 
 def arm_polyline(task, rollout) -> torch.Tensor:
@@ -228,7 +238,9 @@ def main() -> None:
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="experiments/results")
+    sweep.add_arguments(parser)
     args = parser.parse_args()
+    engine = sweep.engine_from_args(args, "arm_table")
     if "pi2" not in args.learners:
         parser.error("--learners: the table is relative to PI², include pi2")
     args.learners = ["pi2", *(n for n in args.learners if n != "pi2")]
@@ -240,9 +252,8 @@ def main() -> None:
     board = TensorBoardLogger(tb_dir)
     all_results: dict[int, dict] = {}
     for d in args.dofs:
-        results = {}
-        for name in args.learners:
-            results[name] = r = run(name, d, args.runs, args.budget, args.seed)
+        results = run(args.learners, d, args.runs, args.budget, args.seed, engine)
+        for name, r in results.items():
             costs = r["curve"][1]
             status = f", stopped: {r['failed']}" if r["failed"] else ""
             print(

@@ -24,11 +24,12 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+import torch
 
-from torchpi2 import protocol
+from torchpi2 import protocol, sweep
 from torchpi2.jobs import build
 from torchpi2.logging import TensorBoardLogger
-from torchpi2.report import curve, log_curves, markdown_table, save_curves
+from torchpi2.report import log_curves, markdown_table, save_curves
 
 
 @dataclass(frozen=True)
@@ -63,26 +64,40 @@ FIGURES = {
 }
 
 
-def run(name: str, figure: Figure, runs: int, seed: int) -> dict:
-    """Learn ``figure``'s task with learner ``name``'s tuned setting under the protocol's
-    budget; the outcome (both criteria) and the final movement."""
+def run(figure: Figure, runs: int, seed: int, engine: sweep.Engine) -> dict[str, dict]:
+    """Learn ``figure``'s task with every learner's tuned setting under the protocol's budget,
+    one trial per learner on ``engine``; each learner's outcome (both criteria) and its final
+    movement (run 0)."""
     budget = protocol.budget_for(figure.task, figure.rollouts)
-    setting = protocol.tuned_setting(name, figure.task)
-    if figure.rollouts != budget_default(figure.task):
-        setting = replace(setting, reuse=0)
-    job = build(protocol.config(name, figure.task, setting, budget, runs, seed))
-    history = job.learn()
-    task = job.task
-    rollouts, costs = curve(history)
-    outcome = protocol.Outcome(setting, rollouts, costs, history.failure, history.wall_time_s)
-    return {
-        "outcome": outcome,
-        "curve": (rollouts, costs),
-        "final": task.rollout(job.learner.theta[0][None]),
-        "initial": task.rollout(task.initial_theta()[None]),
-        "task": task,
-        "seconds": history.wall_time_s,
+    settings = {}
+    for name in figure.learners:
+        settings[name] = protocol.tuned_setting(name, figure.task)
+        if figure.rollouts != budget_default(figure.task):
+            settings[name] = replace(settings[name], reuse=0)
+    configs = {
+        n: protocol.config(n, figure.task, s, budget, runs, seed) for n, s in settings.items()
     }
+    trials = engine.run(list(configs.values()), f"figure-{figure.task}-{figure.rollouts}")
+    task = build(next(iter(configs.values()))).task  # for the movements
+    results = {}
+    for (name, setting), trial in zip(settings.items(), trials, strict=True):
+        outcome = protocol.Outcome(
+            setting,
+            trial.total_rollouts,
+            trial.costs,
+            None if trial.ok else trial.status,
+            trial.wall_time_s,
+        )
+        theta = torch.as_tensor(trial.theta, dtype=task.dmp.dtype)
+        results[name] = {
+            "outcome": outcome,
+            "curve": (trial.total_rollouts, trial.costs),
+            "final": task.rollout(theta[0][None]),
+            "initial": task.rollout(task.initial_theta()[None]),
+            "task": task,
+            "seconds": trial.wall_time_s,
+        }
+    return results
 
 
 def budget_default(task: str) -> int:
@@ -96,12 +111,14 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="experiments/results")
+    sweep.add_arguments(parser)
     args = parser.parse_args()
+    engine = sweep.engine_from_args(args, "compare")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for key in FIGURES if args.figure == "all" else [args.figure]:
         figure = FIGURES[key]
-        results = {name: run(name, figure, args.runs, args.seed) for name in figure.learners}
+        results = run(figure, args.runs, args.seed, engine)
         title = f"Figure {key}: {figure.task}, {figure.rollouts} roll-outs per update"
         curves = {n: r["curve"] for n, r in results.items()}
         save_curves(curves, out / f"figure_{key}", title)

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from torchpi2 import protocol
+from torchpi2 import protocol, sweep
 from torchpi2.jobs import accepted_options
 from torchpi2.learners import LEARNERS
 from torchpi2.logging import TensorBoardLogger
@@ -66,6 +66,7 @@ def main() -> None:
         "--budget", type=int, help="roll-outs per run of the search (default: the task's)"
     )
     parser.add_argument("--out", default="experiments/results")
+    sweep.add_arguments(parser)
     args = parser.parse_args()
     if args.dof is not None and "dof" not in accepted_options(TASKS[args.task]):
         parser.error(f"--dof: task {args.task!r} has no choice of DOFs")
@@ -73,6 +74,7 @@ def main() -> None:
         n for n in args.learners if TASKS[args.task].log_reward or not LEARNERS[n].uses_log_reward
     ]
     label = args.task if args.dof is None else f"{args.task}_{args.dof}"
+    engine = sweep.engine_from_args(args, f"tune_{label}")
     budget = protocol.budget_for(args.task)
     search_budget = budget if args.budget is None else Budget(args.budget, budget.per_update)
     command = shlex.join(["python", "experiments/tune.py", *sys.argv[1:]])
@@ -80,9 +82,11 @@ def main() -> None:
     tried, chosen, fastest, curves = {}, {}, {}, {}
     for name in learners:
         t0 = time.perf_counter()
-        tried[name] = protocol.search(name, args.task, search_budget, args.dof)
+        tried[name] = protocol.search(name, args.task, search_budget, args.dof, engine=engine)
         by_final, by_speed = protocol.select(tried[name])
-        chosen[name] = protocol.robustness(name, args.task, by_final.setting, budget, args.dof)
+        chosen[name] = protocol.robustness(
+            name, args.task, by_final.setting, budget, args.dof, engine=engine
+        )
         fastest[name] = by_speed
         curves[name] = chosen[name]
         print(

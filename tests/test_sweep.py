@@ -65,3 +65,18 @@ def test_resume_needs_a_sweep_and_ray_options_need_ray(ray_session, tmp_path):
         run_trials(GRID, scheduler="asha")
     with pytest.raises(ValueError, match="unknown scheduler"):
         run_trials(GRID, ray=True, scheduler="hyperband")
+
+
+def test_a_tiny_protocol_grid_selects_the_same_setting_on_both_paths(ray_session, tmp_path):
+    from torchpi2 import protocol
+    from torchpi2.sweep import Engine
+
+    settings = [protocol.Setting(1e-3), protocol.Setting(30.0), protocol.Setting(30.0, None, True)]
+    budget = protocol.Budget(90, 15)
+    args = ("pi2", "viapoint", settings, budget, 2, 0)
+    local = protocol.evaluate_all(*args)
+    remote = protocol.evaluate_all(*args, engine=Engine(ray=True, storage=str(tmp_path)))
+    assert [o.cells() for o in remote] == [o.cells() for o in local]
+    by_final, by_speed = protocol.select(local)
+    assert (by_final.setting, by_speed.setting) == tuple(o.setting for o in protocol.select(remote))
+    assert by_final.setting.noise_std == 30.0  # a tiny noise std cannot move θ in 6 updates

@@ -27,16 +27,16 @@ same way:
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from torchpi2.jobs import TrainConfig, build, fill_defaults
+from torchpi2.jobs import TrainConfig, fill_defaults
 from torchpi2.learners import LEARNERS, GradientLearner
 from torchpi2.learners.covariance import CovarianceLearner
+from torchpi2.sweep import LOCAL, Engine
 from torchpi2.tasks import TASKS
 
 NOISES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
@@ -198,26 +198,26 @@ class Outcome:
         ]
 
 
-def evaluate(
+def evaluate_all(
     learner: str,
     task: str,
-    setting: Setting,
+    settings: Sequence[Setting],
     budget: Budget,
     runs: int,
     seed: int,
     dof: int | None = None,
-) -> Outcome:
-    """Learn with ``setting`` for the whole budget, ``runs`` runs as one batch."""
-    start = time.perf_counter()
-    job = build(config(learner, task, setting, budget, runs, seed, dof))
-    history = job.learn()
-    return Outcome(
-        setting,
-        np.asarray(history.total_rollouts),
-        history.costs.cpu().numpy(),
-        history.failure,
-        time.perf_counter() - start,
-    )
+    engine: Engine = LOCAL,
+    label: str = "batch",
+) -> list[Outcome]:
+    """Learn with each setting for the whole budget, ``runs`` runs as one batch per setting, as
+    one batch of trials on ``engine`` (this process by default, or Ray Tune); a trial that fails
+    or is stopped early is an unstable outcome."""
+    configs = [config(learner, task, s, budget, runs, seed, dof) for s in settings]
+    results = engine.run(configs, f"{learner}-{label}")
+    return [
+        Outcome(s, r.total_rollouts, r.costs, None if r.ok else r.status, r.wall_time_s)
+        for s, r in zip(settings, results, strict=True)
+    ]
 
 
 def grid(learner: str, per_update: int) -> list[Setting]:
@@ -290,17 +290,21 @@ def search(
     runs: int = SEARCH_RUNS,
     seed: int = SEARCH_SEED,
     max_extensions: int = 3,
+    engine: Engine = LOCAL,
 ) -> list[Outcome]:
     """Every setting the protocol tries for ``learner``: the grid, the gradient learners'
-    refinement, then edge extensions of the winner (at most ``max_extensions`` rounds)."""
-    results = {
-        s: evaluate(learner, task, s, budget, runs, seed, dof)
-        for s in grid(learner, budget.per_update)
-    }
-    for s in refine(learner, select(list(results.values()))[0].setting):
-        if s not in results:
-            results[s] = evaluate(learner, task, s, budget, runs, seed, dof)
-    for _ in range(max_extensions):
+    refinement, then edge extensions of the winner (at most ``max_extensions`` rounds); each
+    round is one batch of trials on ``engine``."""
+    results: dict[Setting, Outcome] = {}
+
+    def run(settings: list[Setting], label: str) -> None:
+        new = [s for s in dict.fromkeys(settings) if s not in results]
+        outcomes = evaluate_all(learner, task, new, budget, runs, seed, dof, engine, label)
+        results.update(zip(new, outcomes, strict=True))
+
+    run(grid(learner, budget.per_update), "grid")
+    run(refine(learner, select(list(results.values()))[0].setting), "refine")
+    for round_ in range(max_extensions):
         best = select(list(results.values()))[0].setting
         knobs = [main_parameter(learner)]
         if knobs[0] == "learning_rate":
@@ -313,8 +317,7 @@ def search(
         ]
         if not new:
             break
-        for s in new:
-            results[s] = evaluate(learner, task, s, budget, runs, seed, dof)
+        run(new, f"extend{round_}")
     return list(results.values())
 
 
@@ -326,25 +329,14 @@ def robustness(
     dof: int | None = None,
     runs: int = CONFIRM_RUNS,
     seed: int = CONFIRM_SEED,
+    engine: Engine = LOCAL,
 ) -> list[tuple[float, Outcome]]:
     """Both criteria with the main hyper-parameter scaled by :data:`SCALES` around ``setting``
-    (the 1× point is the confirmation of the chosen setting)."""
+    (the 1× point is the confirmation of the chosen setting), one batch of trials on ``engine``."""
     name = main_parameter(learner)
-    return [
-        (
-            scale,
-            evaluate(
-                learner,
-                task,
-                replace(setting, **{name: getattr(setting, name) * scale}),
-                budget,
-                runs,
-                seed,
-                dof,
-            ),
-        )
-        for scale in SCALES
-    ]
+    settings = [replace(setting, **{name: getattr(setting, name) * scale}) for scale in SCALES]
+    outcomes = evaluate_all(learner, task, settings, budget, runs, seed, dof, engine, "robustness")
+    return list(zip(SCALES, outcomes, strict=True))
 
 
 def tuned_setting(learner: str, task: str, dof: int | None = None) -> Setting:

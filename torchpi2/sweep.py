@@ -222,6 +222,34 @@ def _from_ray(config: TrainConfig, result: Any) -> TrialResult:
     return TrialResult(config, rollouts, costs, seconds, status, theta)
 
 
+@dataclass(frozen=True)
+class Engine:
+    """Where a sweep's trials run: :func:`run_trials`'s options, one Ray experiment per batch."""
+
+    ray: bool = False
+    address: str | None = None
+    scheduler: str = "none"
+    storage: str = "ray_results"
+    name: str = "sweep"
+    resume: bool = False
+
+    def run(self, configs: Sequence[TrainConfig], label: str) -> list[TrialResult]:
+        """Run one batch of trials (``label`` names its Ray experiment within the sweep)."""
+        return run_trials(
+            configs,
+            ray=self.ray,
+            address=self.address,
+            scheduler=self.scheduler,
+            storage=self.storage,
+            name=f"{self.name}-{label}",
+            resume=self.resume,
+        )
+
+
+LOCAL = Engine()
+"""Every trial in this process, one after the other."""
+
+
 # ---------------------------------------------------------------------- the shell
 
 
@@ -248,14 +276,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def run_from_args(
-    configs: Sequence[TrainConfig], args: argparse.Namespace, name: str
-) -> list[TrialResult]:
-    """:func:`run_trials` with the flags of :func:`add_arguments`."""
-    use_ray = args.ray or args.ray_address is not None or args.ray_resume
-    return run_trials(
-        configs,
-        ray=use_ray,
+def engine_from_args(args: argparse.Namespace, name: str) -> Engine:
+    """The :class:`Engine` of the flags of :func:`add_arguments`."""
+    return Engine(
+        ray=args.ray or args.ray_address is not None or args.ray_resume,
         address=args.ray_address,
         scheduler=args.scheduler,
         storage=args.ray_dir,
