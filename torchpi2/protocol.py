@@ -35,7 +35,6 @@ import numpy as np
 
 from torchpi2.jobs import TrainConfig, fill_defaults
 from torchpi2.learners import LEARNERS, GradientLearner
-from torchpi2.learners.covariance import CovarianceLearner
 from torchpi2.sweep import LOCAL, Engine
 from torchpi2.tasks import TASKS
 
@@ -225,7 +224,7 @@ def grid(learner: str, per_update: int) -> list[Setting]:
     cls = LEARNERS[learner]
     if cls.differentiates:
         raise ValueError(f"learner {learner!r} does not explore; it has no grid")
-    if issubclass(cls, CovarianceLearner):  # they adapt their exploration: one setting
+    if cls.default_noise_std is not None:  # adapts its own exploration: its one setting
         return [Setting(cls.default_noise_std, None, False, 0, None)]
     gradient = issubclass(cls, GradientLearner)
     noises = GRADIENT_NOISES if gradient else NOISES
