@@ -9,12 +9,25 @@ Every run writes ``{logdir}/{task}__{learner}__{seed}__{time}/`` with TensorBoar
 installed torchpi2 runs the same command line as ``python -m torchpi2``.
 """
 
+import signal
 import sys
 
+EARLY: list[int] = []
+"""Signals received while torch and torchpi2 import (an interrupt inside an extension module's
+import would break it), handled once the import is done."""
+
+
+def remember(number: int, frame: object) -> None:
+    EARLY.append(number)
+
+
 if __name__ == "__main__":
-    try:
-        from torchpi2.cli import main
-    except KeyboardInterrupt:  # Ctrl-C while torch imports: nothing was learned yet
+    previous = {s: signal.signal(s, remember) for s in (signal.SIGINT, signal.SIGTERM)}
+    from torchpi2.cli import main
+
+    if EARLY:
         print("interrupted before anything was learned", file=sys.stderr)
-        sys.exit(130)
+        sys.exit(143 if EARLY[-1] == signal.SIGTERM else 130)
+    for number, handler in previous.items():
+        signal.signal(number, handler)
     sys.exit(main())
