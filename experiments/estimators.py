@@ -75,8 +75,8 @@ def estimates(cls, task, theta, sigma: float, mode: str, rollouts: int, repeats:
             exploration=mode,
         )
         ask = learner.ask(gen)
-        immediate = learner.immediate_costs(ask.noise, task(ask.params))
-        g = learner.gradient(ask.noise, immediate)
+        immediate = learner.immediate_costs(ask.held_noise, task(ask.held_params))
+        g = learner.gradient(ask.held_noise, immediate)
         out.append(g / sigma**2 if cls is ENAC else g)  # F = I / σ² turns g_nat into ∇J
     return torch.cat(out)
 

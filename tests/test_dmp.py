@@ -85,7 +85,7 @@ def test_active_noise_is_held_on_the_most_active_basis_function():
     sampler = NoiseSampler(dmp, "active")
     noise = sampler.sample(
         (5, 7), torch.tensor([2.0, 3.0], dtype=torch.float64), torch.Generator().manual_seed(0)
-    )
+    ).dense()
     assert noise.shape == (5, 7, dmp.n_steps, 2, dmp.n_basis)
     active = dmp.most_active()
     nonzero = noise != 0
@@ -102,8 +102,10 @@ def test_active_noise_is_held_on_the_most_active_basis_function():
 
 def test_constant_noise_mode():
     dmp = DMP([0.0], [1.0])
-    noise = NoiseSampler(dmp, "constant").sample(
-        (3, 4), torch.ones(1, dtype=torch.float64), torch.Generator().manual_seed(0)
+    noise = (
+        NoiseSampler(dmp, "constant")
+        .sample((3, 4), torch.ones(1, dtype=torch.float64), torch.Generator().manual_seed(0))
+        .dense()
     )
     assert bool((noise != 0).all())
     assert torch.equal(noise[:, :, :1].expand_as(noise), noise)

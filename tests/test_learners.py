@@ -44,7 +44,7 @@ def test_gradient_estimators_match_the_analytic_gradient(cls):
         )
         exact = (per_step * learner.sampler.mask[:, None, :]).sum(1)
         ask = learner.ask(torch.Generator().manual_seed(0))
-        estimate = learner.gradient(ask.noise, objective(ask.params))
+        estimate = learner.gradient(ask.held_noise, objective(ask.params))
         rel = (estimate - exact).norm() / exact.norm()
         assert rel < 0.05, f"{mode}: relative error {rel:.3f}"
     assert (exact - per_step.sum(1)).norm() > 0.1 * exact.norm()  # the two really differ
@@ -60,7 +60,9 @@ def test_gpomdp_has_lower_variance_than_reinforce():
         errs = []
         for _ in range(40):
             ask = learner.ask(gen)
-            errs.append(float((learner.gradient(ask.noise, objective(ask.params)) - exact).norm()))
+            errs.append(
+                float((learner.gradient(ask.held_noise, objective(ask.params)) - exact).norm())
+            )
         errors[cls.name] = sum(errs) / len(errs)
     assert errors["gpomdp"] < errors["reinforce"]
 
@@ -81,7 +83,7 @@ def test_enac_natural_gradient_is_sigma_squared_times_the_gradient():
             exploration="constant",
         )
         ask = learner.ask(torch.Generator().manual_seed(2))
-        g = learner.gradient(ask.noise, objective(ask.params))
+        g = learner.gradient(ask.held_noise, objective(ask.params))
         assert (g - sigma**2 * exact).norm() / (sigma**2 * exact).norm() < 0.05
 
 

@@ -124,8 +124,8 @@ def test_reuse_keeps_best_rollouts_and_reexpresses_their_noise():
     theta_old = learner.theta.clone()
     learner.tell(first, costs)
     kept_params, kept_q = learner._kept
-    assert torch.equal(kept_params[0], first.params[0, [1, 3]])
-    assert torch.equal(kept_params[1], first.params[1, [3, 0]])
+    assert torch.equal(kept_params.dense()[0], first.params[0, [1, 3]])
+    assert torch.equal(kept_params.dense()[1], first.params[1, [3, 0]])
     assert torch.equal(kept_q[1, :, -1], torch.tensor([0.1, 0.5], dtype=F64))
     second = learner.ask(gen)
     assert second.params.shape[1] == 2  # 2 new + 2 kept

@@ -52,6 +52,134 @@ class Trajectory:
     acceleration: Tensor
 
 
+@dataclass(frozen=True)
+class HeldParams:
+    """Parameters held piecewise constant in time, in compact form.
+
+    θ_t = base + held[segment[t]] ⊙ m_t at every time step t: a part constant in time plus one
+    value per held segment applied along the mask row m_t (for ``"active"`` exploration the
+    one-hot of the most active basis function, with one scalar per DOF and segment). Nothing
+    ``[..., T, d, p]`` is stored; :meth:`dense` expands it where a caller needs every time step.
+    Any ``[..., T, d, p]`` tensor ε is ``HeldParams.wrap(ε)`` (one segment per time step).
+
+    Attributes:
+        base: ``[..., d, p]`` constant part (broadcastable against ``held``'s batch shape).
+        held: ``[..., S, d, w]`` value per held segment and DOF, ``w`` = 1 (a scalar along m_t)
+            or ``p``; ``None`` for parameters constant in time.
+        segment: ``[T]`` segment index of each time step.
+        mask: ``[T, p]`` direction m_t of the held value at each time step.
+    """
+
+    base: Tensor
+    held: Tensor | None
+    segment: Tensor
+    mask: Tensor
+
+    @classmethod
+    def wrap(cls, params: Tensor) -> HeldParams:
+        """Any ``[..., T, d, p]`` parameters, one segment per time step."""
+        T, p = params.shape[-3], params.shape[-1]
+        kw = {"dtype": params.dtype, "device": params.device}
+        segment = torch.arange(T, device=params.device)
+        return cls(torch.zeros(params.shape[-2:], **kw), params, segment, torch.ones(T, p, **kw))
+
+    @property
+    def batch_shape(self) -> torch.Size:
+        """Leading shape, e.g. ``(R, K)``."""
+        if self.held is None:
+            return self.base.shape[:-2]
+        return torch.broadcast_shapes(self.base.shape[:-2], self.held.shape[:-3])
+
+    @property
+    def shape(self) -> torch.Size:
+        """Shape of :meth:`dense`: ``[..., T, d, p]``."""
+        return torch.Size((*self.batch_shape, self.segment.numel(), *self.base.shape[-2:]))
+
+    @property
+    def starts(self) -> Tensor:
+        """``[S]`` first time step of each held segment."""
+        first = torch.ones_like(self.segment, dtype=torch.bool)
+        first[1:] = self.segment[1:] != self.segment[:-1]
+        return first.nonzero()[:, 0]
+
+    def dense(self) -> Tensor:
+        """``[..., T, d, p]`` θ_t of every time step (a view for parameters constant in time)."""
+        base = self.base[..., None, :, :]
+        if self.held is None:
+            return base.expand(self.shape)
+        return base + self.held[..., self.segment, :, :] * self.mask[:, None, :]
+
+    def shift(self, offset: Tensor) -> HeldParams:
+        """θ_t + offset for an offset ``[..., d, p]`` constant in time."""
+        return HeldParams(self.base + offset, self.held, self.segment, self.mask)
+
+    def _along(self, vectors: Tensor) -> Tensor:
+        """``[..., T, d]`` Σ_j held_j m_t,j v_t,j of the held part for vectors ``[T, p]``."""
+        assert self.held is not None
+        held = self.held[..., self.segment, :, :]  # [..., T, d, w]
+        if held.shape[-1] == 1:
+            return held[..., 0] * (vectors * self.mask).sum(-1)[:, None]
+        return torch.einsum("...tdp,tp->...td", held, vectors * self.mask)
+
+    def dot(self, vectors: Tensor) -> Tensor:
+        """``[..., T, d]`` v_tᵀ θ_t,d for vectors ``[T, p]`` (e.g. the basis g_t)."""
+        out = (self.base @ vectors.mT).mT  # [..., T, d]
+        if self.held is not None:
+            out = out + self._along(vectors)
+        return out.expand(*self.batch_shape, *out.shape[-2:])
+
+    def square_norm(self) -> Tensor:
+        """``[..., T, d]`` |θ_t,d|² (``[..., 1, d]`` when constant in time)."""
+        sq = self.base.square().sum(-1)[..., None, :]
+        if self.held is None:
+            return sq
+        held = self.held[..., self.segment, :, :]  # [..., T, d, w]
+        if held.shape[-1] == 1:
+            cross = held[..., 0] * (self.base @ self.mask.mT).mT  # Σ_j base_j h m_t,j
+            square = held[..., 0].square() * self.mask.square().sum(-1)[:, None]
+        else:
+            cross = (held * self.mask[:, None, :] * self.base[..., None, :, :]).sum(-1)
+            square = (held * self.mask[:, None, :]).square().sum(-1)
+        return sq + 2 * cross + square
+
+    def total(self, starts: Tensor | None = None) -> Tensor:
+        """``[..., d, p]`` base + Σ_s held_s ⊙ m_(start of s): every draw counted once."""
+        if self.held is None:
+            return self.base.expand(*self.batch_shape, *self.base.shape[-2:])
+        at = self.mask[self.starts if starts is None else starts]  # [S, p]
+        if self.held.shape[-1] == 1:
+            return self.base + torch.einsum("...sd,sp->...dp", self.held[..., 0], at)
+        return self.base + torch.einsum("...sdp,sp->...dp", self.held, at)
+
+    def select(self, index: Tensor) -> HeldParams:
+        """The entries ``index [R, k]`` along dimension 1 of a ``[R, K]`` batch."""
+        batch = self.batch_shape
+
+        def pick(t: Tensor, tail: int) -> Tensor:
+            t = t.expand(*batch, *t.shape[t.dim() - tail :])
+            where = index.reshape(*index.shape, *[1] * tail).expand(*index.shape, *t.shape[2:])
+            return t.gather(1, where)
+
+        held = None if self.held is None else pick(self.held, 3)
+        return HeldParams(pick(self.base, 2), held, self.segment, self.mask)
+
+    def cat(self, other: HeldParams) -> HeldParams:
+        """This batch followed by ``other`` along dimension 1 (same segments and mask)."""
+        if (self.held is None) != (other.held is None):
+            raise ValueError("cannot join parameters with and without held segments")
+        runs = torch.broadcast_shapes(self.batch_shape[:1], other.batch_shape[:1])
+
+        def join(a: Tensor, b: Tensor, tail: int) -> Tensor:
+            a = a.expand(*runs, self.batch_shape[1], *a.shape[a.dim() - tail :])
+            b = b.expand(*runs, other.batch_shape[1], *b.shape[b.dim() - tail :])
+            return torch.cat([a, b], dim=1)
+
+        held = None
+        if self.held is not None and other.held is not None:
+            held = join(self.held, other.held, 3)
+        return HeldParams(join(self.base, other.base, 2), held, self.segment, self.mask)
+
+
 def minimum_jerk(y0: Tensor, goal: Tensor, times: Tensor, duration: float) -> Trajectory:
     """Fifth-order polynomial from rest at ``y0`` to rest at ``goal``.
 
@@ -163,16 +291,29 @@ class DMP:
             free[i + 1] = A @ free[i] + drive
         self._free = free  # [T+1, 2, d]
 
-    def forcing(self, params: Tensor) -> Tensor:
+    def forcing(self, params: Tensor | HeldParams) -> Tensor:
         """Forcing term g_tᵀ (θ + ε_t).
 
         Args:
-            params: ``[..., T, d, p]`` time-varying parameters θ + ε_t, or ``[..., 1, d, p]`` for
-                parameters constant in time (``theta.unsqueeze(-3)``).
+            params: ``[..., T, d, p]`` time-varying parameters θ + ε_t, ``[..., 1, d, p]`` for
+                parameters constant in time (``theta.unsqueeze(-3)``), or :class:`HeldParams`
+                (computed from its compact form, without expanding it over time).
 
         Returns:
             ``[..., T, d]`` forcing term.
         """
+        if isinstance(params, HeldParams):
+            if params.base.shape[-2:] != (self.dof, self.n_basis):
+                raise ValueError(
+                    f"parameters must be [..., d={self.dof}, p={self.n_basis}], "
+                    f"got {tuple(params.base.shape)}"
+                )
+            if params.segment.numel() != self.n_steps:
+                raise ValueError(
+                    f"parameters must have T={self.n_steps} time steps, "
+                    f"got {params.segment.numel()}"
+                )
+            return params.dot(self.basis) * self.amplitude
         if params.dim() < 3 or params.shape[-2:] != (self.dof, self.n_basis):
             raise ValueError(
                 f"parameters must be [..., T, d={self.dof}, p={self.n_basis}], "
@@ -188,12 +329,13 @@ class DMP:
             f = (params @ self.basis[:, :, None])[..., 0]
         return f * self.amplitude
 
-    def rollout(self, params: Tensor) -> Trajectory:
+    def rollout(self, params: Tensor | HeldParams) -> Trajectory:
         """Integrate a batch of DMPs.
 
         Args:
             params: ``[..., T, d, p]`` parameters θ + ε_t per time step (any leading batch
-                dimensions), or ``[..., 1, d, p]`` for parameters constant in time.
+                dimensions), ``[..., 1, d, p]`` for parameters constant in time, or
+                :class:`HeldParams`.
 
         Returns:
             :class:`Trajectory` with position, velocity and acceleration ``[..., T, d]``.
@@ -208,12 +350,14 @@ class DMP:
         acc = self.speed * (z - z_prev) / self.dt
         return Trajectory(y, self.speed * z, acc)
 
-    def rollout_loop(self, params: Tensor) -> Trajectory:
+    def rollout_loop(self, params: Tensor | HeldParams) -> Trajectory:
         """Reference roll-out: the plain Euler step loop of the reference code.
 
         Same input and output as :meth:`rollout`; slow, for tests and benchmarks.
         """
         self.forcing(params)  # validates the shape
+        if isinstance(params, HeldParams):
+            params = params.dense()
         params = params.expand(*params.shape[:-3], self.n_steps, self.dof, self.n_basis)
         shape = (*params.shape[:-3], self.dof)
         y = self.y0.expand(shape).clone()
@@ -287,6 +431,7 @@ __all__ = [
     "ALPHA_Z",
     "BETA_Z",
     "DMP",
+    "HeldParams",
     "Trajectory",
     "minimum_jerk",
     "phase_segments",

@@ -23,11 +23,15 @@ from typing import Any, ClassVar, Protocol
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import DMP
+from torchpi2.dmp import DMP, HeldParams
 from torchpi2.learners.exploration import NoiseSampler
 
 Objective = Callable[[Tensor], Tensor]
-"""``params [R, K, T or 1, d, p] -> state costs q [R, K, T]`` (terminal cost on the last step)."""
+"""``params [R, K, T or 1, d, p] -> state costs q [R, K, T]`` (terminal cost on the last step).
+
+An objective with a true attribute ``takes_held_params`` (every :class:`~torchpi2.tasks.Task`) is
+given the asked parameters as :class:`~torchpi2.dmp.HeldParams` instead, which it can roll out
+without expanding them over time."""
 
 
 class MetricsSink(Protocol):
@@ -49,12 +53,37 @@ class Exploration:
     """The roll-outs a learner asks for.
 
     Attributes:
-        params: ``[R, K, T, d, p]`` parameters θ + ε_t to roll out.
-        noise: ``[R, K, T, d, p]`` their exploration noise ε_t.
+        held_params: parameters θ + ε_t to roll out, compact (dense ``[R, K, T, d, p]``).
+        held_noise: their exploration noise ε_t, compact (dense ``[R, K, T, d, p]``).
+
+    ``Exploration(params, noise)`` with ``[R, K, T, d, p]`` tensors also works (each time step
+    its own segment).
     """
 
-    params: Tensor
-    noise: Tensor
+    held_params: HeldParams | Tensor
+    held_noise: HeldParams | Tensor
+
+    def __post_init__(self) -> None:
+        for name in ("held_params", "held_noise"):
+            value = getattr(self, name)
+            if isinstance(value, Tensor):
+                object.__setattr__(self, name, HeldParams.wrap(value))
+
+    @property
+    def params(self) -> Tensor:
+        """``[R, K, T, d, p]`` θ + ε_t of every time step (expanded: for inspection)."""
+        return self.held_params.dense()
+
+    @property
+    def noise(self) -> Tensor:
+        """``[R, K, T, d, p]`` ε_t of every time step (expanded: for inspection)."""
+        return self.held_noise.dense()
+
+    def params_for(self, objective: Objective) -> HeldParams | Tensor:
+        """The parameters in the form ``objective`` takes (see :data:`Objective`)."""
+        if getattr(objective, "takes_held_params", False):
+            return self.held_params
+        return self.params
 
 
 def control_cost(params: Tensor, weight: Tensor) -> Tensor:
@@ -70,16 +99,18 @@ def control_cost(params: Tensor, weight: Tensor) -> Tensor:
     return 0.5 * (params.square().sum(-1) * weight).sum(-1)
 
 
-def projection_coefficients(noise: Tensor, basis: Tensor) -> Tensor:
+def projection_coefficients(noise: Tensor | HeldParams, basis: Tensor) -> Tensor:
     """c_t = g_tᵀ ε_t / g_tᵀ g_t, so that M_t ε_t = c_t g_t (M_t = g_t g_tᵀ / g_tᵀ g_t, R ∝ I).
 
     Args:
-        noise: ``[..., T, d, p]``.
+        noise: ``[..., T, d, p]``, or compact :class:`~torchpi2.dmp.HeldParams`.
         basis: ``[T, p]`` basis vectors g_t (their scale per DOF cancels in M_t).
 
     Returns:
         ``[..., T, d]``.
     """
+    if isinstance(noise, HeldParams):
+        return noise.dot(basis) / basis.square().sum(-1)[:, None]
     return (noise @ basis[:, :, None])[..., 0] / basis.square().sum(-1)[:, None]
 
 
@@ -232,7 +263,7 @@ class Learner(ABC):
         self.updates = 0
         self.total_rollouts = 0
         """Roll-outs run per run so far (reused ones are not run again)."""
-        self._kept: tuple[Tensor, Tensor] | None = None  # (params [R,k,T,d,p], q [R,k,T])
+        self._kept: tuple[HeldParams, Tensor] | None = None  # (params, q [R, k, T])
 
     def required_rollouts(self, dmp: DMP) -> tuple[int, str]:
         """Fewest roll-outs per update this learner works with, and why (for the error)."""
@@ -256,7 +287,7 @@ class Learner(ABC):
         """Draw the new roll-outs of the next update: ``K`` at first, ``K - reuse`` after."""
         k = self.rollouts if self._kept is None else self.rollouts - self.reuse
         noise = self.sampler.sample((self.runs, k), self.current_std(), generator)
-        return Exploration(self.theta[:, None, None] + noise, noise)
+        return Exploration(noise.shift(self.theta[:, None]), noise)
 
     def tell(self, exploration: Exploration, costs: Tensor) -> dict[str, float]:
         """Update θ from the costs of the asked roll-outs.
@@ -271,7 +302,7 @@ class Learner(ABC):
         Raises:
             NonFiniteCostError: a cost is NaN or infinite; nothing is changed.
         """
-        expected = exploration.noise.shape[:3]
+        expected = exploration.held_noise.shape[:3]
         if costs.shape != expected:
             raise ValueError(f"costs must be [R, K, T] = {list(expected)}, got {list(costs.shape)}")
         bad = ~torch.isfinite(costs)
@@ -282,22 +313,21 @@ class Learner(ABC):
                 f"(t = {float(self.dmp.times[t]):.3f} s); theta left unchanged"
             )
         std = self.current_std()
-        noise, q = exploration.noise, costs
+        noise, q = exploration.held_noise, costs
         if self._kept is not None:
             kept_params, kept_q = self._kept
-            noise = torch.cat([kept_params - self.theta[:, None, None], noise], dim=1)
+            noise = kept_params.shift(-self.theta[:, None]).cat(noise)
             q = torch.cat([kept_q, q], dim=1)
         immediate = self.immediate_costs(noise, q)  # [R, K, T] of each roll-out as run
         totals = immediate.sum(-1)  # [R, K]
         delta, metrics = self._delta(noise, q, immediate)
         if self.reuse:
             best = totals.argsort(dim=1)[:, : self.reuse]
-            pick = best[:, :, None, None, None].expand(-1, -1, *noise.shape[2:])
             kept_q = q.gather(1, best[..., None].expand(-1, -1, q.shape[-1]))
-            self._kept = (self.theta[:, None, None] + noise.gather(1, pick), kept_q)
+            self._kept = (noise.select(best).shift(self.theta[:, None]), kept_q)
         self.theta = self.theta + delta
         self.updates += 1
-        self.total_rollouts += exploration.noise.shape[1]
+        self.total_rollouts += exploration.held_noise.batch_shape[1]
         metrics.update(
             {
                 "charts/rollout_cost_mean": float(totals.mean()),
@@ -311,12 +341,13 @@ class Learner(ABC):
 
     @abstractmethod
     def _delta(
-        self, noise: Tensor, costs: Tensor, immediate: Tensor
+        self, noise: HeldParams, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
         """One parameter update.
 
         Args:
-            noise: ``[R, K, T, d, p]`` ε of every roll-out relative to the current θ.
+            noise: ε of every roll-out relative to the current θ, compact (dense
+                ``[R, K, T, d, p]``).
             costs: ``[R, K, T]`` their state costs q.
             immediate: ``[R, K, T]`` their immediate costs r = q + control cost of θ + ε
                 (:meth:`immediate_costs`, computed once per update).
@@ -327,11 +358,16 @@ class Learner(ABC):
 
     # ----------------------------------------------------------- shared pieces
 
-    def immediate_costs(self, noise: Tensor, costs: Tensor) -> Tensor:
-        """``[R, K, T]`` immediate cost r_t = q_t + ½ Σ_d r_d |θ_d + ε_t,d|² of each roll-out."""
+    def immediate_costs(self, noise: HeldParams | Tensor, costs: Tensor) -> Tensor:
+        """``[R, K, T]`` immediate cost r_t = q_t + ½ Σ_d r_d |θ_d + ε_t,d|² of each roll-out.
+
+        ``noise`` is compact (:class:`~torchpi2.dmp.HeldParams`) or ``[R, K, T, d, p]``.
+        """
         if not bool(self.control_weight.any()):
             return costs
-        sq = torch.linalg.vector_norm(self.theta[:, None, None] + noise, dim=-1).square()
+        if isinstance(noise, Tensor):
+            noise = HeldParams.wrap(noise)
+        sq = noise.shift(self.theta[:, None]).square_norm()  # [R, K, T or 1, d]
         return costs + 0.5 * (sq * self.control_weight).sum(-1)
 
     def evaluate(self, objective: Objective) -> Tensor:
@@ -361,13 +397,12 @@ class Learner(ABC):
         """
         exploration = self.ask(generator)
         start = time.perf_counter()
-        costs = objective(exploration.params)
+        costs = objective(exploration.params_for(objective))
         elapsed = max(time.perf_counter() - start, 1e-9)
         metrics: dict[str, Any] = self.tell(exploration, costs)
         cost = self.evaluate(objective)
-        metrics["time/rollouts_per_s"] = (
-            exploration.noise.shape[0] * exploration.noise.shape[1] / elapsed
-        )
+        runs, rollouts = exploration.held_noise.batch_shape[:2]
+        metrics["time/rollouts_per_s"] = runs * rollouts / elapsed
         metrics["charts/noiseless_cost"] = float(cost.mean())
         if logger is not None:
             logger.log_scalars(metrics, self.updates)
@@ -453,7 +488,7 @@ class Learner(ABC):
             "updates": self.updates,
             "total_rollouts": self.total_rollouts,
             "anneal_updates": self.anneal_updates,
-            "kept": None if self._kept is None else tuple(t.clone() for t in self._kept),
+            "kept": None if self._kept is None else self._kept_state(),
         }
         state.update(self._extra_state())
         return state
@@ -471,8 +506,23 @@ class Learner(ABC):
         self.theta = theta.clone()
         self.updates, self.total_rollouts = int(state["updates"]), int(state["total_rollouts"])
         self.anneal_updates = state.get("anneal_updates", self.anneal_updates)
-        self._kept = None if kept is None else tuple(t.to(self.theta.device) for t in kept)
+        self._kept = None if kept is None else self._load_kept(kept)
         self._load_extra_state(state)
+
+    def _kept_state(self) -> tuple[Tensor, Tensor | None, Tensor]:
+        """The kept roll-outs as tensors: (base, held or ``None``, q) of their parameters."""
+        assert self._kept is not None
+        params, q = self._kept
+        held = None if params.held is None else params.held.clone()
+        return params.base.clone(), held, q.clone()
+
+    def _load_kept(self, kept: Sequence[Tensor | None]) -> tuple[HeldParams, Tensor]:
+        """The kept roll-outs from :meth:`_kept_state`."""
+        if len(kept) != 3:
+            raise ValueError("checkpoint's kept roll-outs are not (base, held, costs)")
+        base, held, q = (None if t is None else t.to(self.theta.device) for t in kept)
+        assert base is not None and q is not None
+        return HeldParams(base, held, self.sampler.segment, self.sampler.mask), q
 
     def _extra_state(self) -> dict[str, Any]:
         """Learner-specific state to checkpoint (override with :meth:`_load_extra_state`)."""

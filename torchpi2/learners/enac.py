@@ -7,7 +7,7 @@ from typing import Any, ClassVar
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import DMP
+from torchpi2.dmp import DMP, HeldParams
 from torchpi2.learners.base import UpdateError
 from torchpi2.learners.gradient import GradientLearner
 
@@ -37,8 +37,8 @@ class ENAC(GradientLearner):
         n = dmp.dof * dmp.n_basis + 1
         return n, f" (full Fisher matrix: d·p + 1 = {n} unknowns)"
 
-    def gradient(self, noise: Tensor, immediate: Tensor) -> Tensor:
-        score = self.scores(noise).sum(2)  # [R, K, d, p]
+    def gradient(self, noise: HeldParams, immediate: Tensor) -> Tensor:
+        score = self.score(noise)  # [R, K, d, p]
         J = immediate.sum(-1)  # [R, K]
         R, K, d, p = score.shape
         if self.fisher == "block":

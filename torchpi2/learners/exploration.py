@@ -13,13 +13,13 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import DMP, phase_segments
+from torchpi2.dmp import DMP, HeldParams, phase_segments
 
 MODES = ("active", "constant")
 
 
 class NoiseSampler:
-    """Draws ε ``[..., K, T, d, p]`` for one DMP set.
+    """Draws ε for one DMP set, in the compact form :class:`~torchpi2.dmp.HeldParams`.
 
     Args:
         dmp: the DMP set whose time steps and basis functions are explored.
@@ -43,9 +43,12 @@ class NoiseSampler:
         first[1:] = self.segment[1:] != self.segment[:-1]
         self.draw_starts = first
         """``[T]`` True at the time step where each held draw starts (for likelihoods)."""
+        columns = self.mask[first].argmax(-1)
+        self.distinct = mode == "constant" or columns.unique().numel() == columns.numel()
+        """Whether every held draw perturbs a basis function of its own."""
         self.dtype, self.device = dmp.dtype, dmp.device
 
-    def sample(self, batch: tuple[int, ...], std: Tensor, generator: torch.Generator) -> Tensor:
+    def sample(self, batch: tuple[int, ...], std: Tensor, generator: torch.Generator) -> HeldParams:
         """Draw exploration noise.
 
         Args:
@@ -54,7 +57,9 @@ class NoiseSampler:
             generator: source of randomness (on the DMP's device).
 
         Returns:
-            ``[*batch, T, d, p]`` noise ε, zero outside the explored basis functions.
+            Noise ε whose :meth:`~torchpi2.dmp.HeldParams.dense` form is ``[*batch, T, d, p]``,
+            zero outside the explored basis functions: ``base`` ``[*batch, d, p]`` holds the
+            ``"constant"`` draws, ``held`` ``[*batch, S, d, 1]`` the ``"active"`` ones.
         """
         width = self.n_basis if self.mode == "constant" else 1
         draws = torch.randn(
@@ -64,4 +69,7 @@ class NoiseSampler:
             device=self.device,
         )
         draws = draws * std.reshape(-1, 1)
-        return draws[..., self.segment, :, :] * self.mask[:, None, :]
+        if self.mode == "constant":
+            return HeldParams(draws[..., 0, :, :], None, self.segment, self.mask)
+        zero = torch.zeros(self.dof, self.n_basis, dtype=self.dtype, device=self.device)
+        return HeldParams(zero, draws, self.segment, self.mask)

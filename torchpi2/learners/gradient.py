@@ -13,7 +13,7 @@ from typing import Any, ClassVar
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import DMP
+from torchpi2.dmp import DMP, HeldParams
 from torchpi2.learners.base import Learner, UpdateError
 
 
@@ -49,28 +49,48 @@ class GradientLearner(Learner):
         super().__init__(dmp, theta, **kwargs)
         self.learning_rate = float(learning_rate)
 
-    def scores(self, noise: Tensor) -> Tensor:
-        """Log-likelihood gradients ∇_θ ln p of the exploration, ``[R, K, T, d, p]``.
+    def score(self, noise: HeldParams) -> Tensor:
+        """Log-likelihood gradient ∇_θ ln p of each roll-out's exploration, ``[R, K, d, p]``.
 
-        Each held draw ε ~ N(0, σ²) contributes ε / σ² once, at the time step where it is drawn,
-        so the sum over time is the score of the whole roll-out. Valid for freshly drawn noise
-        only (not for re-expressed, reused roll-outs, which these learners refuse).
+        Each held draw ε ~ N(0, σ²) contributes ε / σ² once, at the time step where it is drawn;
+        summed over time this is the score of the whole roll-out, computed from the draws
+        without expanding them over time. Valid for freshly drawn noise only (not for
+        re-expressed, reused roll-outs, which these learners refuse).
         """
+        if not self.is_drawn(noise):
+            return self.scores(noise).sum(2)
         std = self.current_std()[:, None]  # [d, 1]
-        return noise * self.sampler.draw_starts[:, None, None] / std.square()
+        return noise.total() / std.square()
+
+    def scores(self, noise: HeldParams) -> Tensor:
+        """Per-time-step log-likelihood gradients ``[R, K, T, d, p]``: ε / σ² where a held draw
+        starts, 0 elsewhere (expanded over time; :meth:`score` is their sum)."""
+        std = self.current_std()[:, None]  # [d, 1]
+        return noise.dense() * self.sampler.draw_starts[:, None, None] / std.square()
+
+    def is_drawn(self, noise: HeldParams) -> bool:
+        """Whether ``noise`` is in the compact form this learner's sampler draws."""
+        segment, mask = self.sampler.segment, self.sampler.mask
+        if noise.segment is segment and noise.mask is mask:
+            return True
+        return (
+            noise.segment.shape == segment.shape
+            and bool(torch.equal(noise.segment, segment))
+            and bool(torch.equal(noise.mask, mask))
+        )
 
     @abstractmethod
-    def gradient(self, noise: Tensor, immediate: Tensor) -> Tensor:
+    def gradient(self, noise: HeldParams, immediate: Tensor) -> Tensor:
         """``[R, d, p]`` estimate of the gradient of the expected cost from one batch.
 
         Args:
-            noise: ``[R, K, T, d, p]`` exploration of the roll-outs.
+            noise: exploration of the roll-outs, compact (dense ``[R, K, T, d, p]``).
             immediate: ``[R, K, T]`` their immediate costs r_t, control cost of θ + ε included
                 (:meth:`~torchpi2.learners.base.Learner.immediate_costs`); J = Σ_t r_t.
         """
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, immediate: Tensor
+        self, noise: HeldParams, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
         grad = self.gradient(noise, immediate)
         if not bool(torch.isfinite(grad).all()):

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import ClassVar
 
 import torch
 from torch import Tensor
 
+from torchpi2.dmp import HeldParams
 from torchpi2.learners.base import Learner, cost_to_go, projection_coefficients
 
 H = 10.0
@@ -30,6 +32,14 @@ def path_integral_weights(cost_to_go: Tensor, h: float = H) -> Tensor:
     span = cost_to_go.max(-2, keepdim=True).values - low
     scaled = (cost_to_go - low) / torch.where(span > 0, span, torch.ones_like(span))
     return torch.softmax(-h * scaled, dim=-2)
+
+
+def time_weights(kernels: Tensor) -> Tensor:
+    """``[T, p]`` (N - i) w_j,i / Σ_i (N - i) w_j,i, the weights of eq. 38 over time steps."""
+    n = kernels.shape[0]
+    remaining = torch.arange(n, 0, -1, dtype=kernels.dtype, device=kernels.device)  # N - i
+    weight = remaining[:, None] * kernels  # [T, p]
+    return weight / weight.sum(0)
 
 
 def time_average(delta: Tensor, kernels: Tensor) -> Tensor:
@@ -60,17 +70,23 @@ class PI2(Learner):
     name: ClassVar[str] = "pi2"
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, immediate: Tensor
+        self, noise: HeldParams, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
         basis = self.dmp.basis
         c = projection_coefficients(noise, basis)  # [R, K, T, d]: M_t ε_t = c_t g_t
         S = cost_to_go(self.projected_costs(c, costs))  # [R, K, T]
         P = path_integral_weights(S, H)
-        # δθ_t = Σ_k P_k M_t ε_t,k = g_t Σ_k P_k c_t,k.
+        # δθ_t = Σ_k P_k M_t ε_t,k = g_t Σ_k P_k c_t,k; its time average (eq. 38) is
+        # [δθ]_j = Σ_t a_t,j g_t,j Σ_k P_k c_t,k with a the normalised weights of time_weights.
         weighted = (P[..., None] * c).sum(1)  # [R, T, d]
-        per_step = weighted[..., None] * basis[:, None, :]  # [R, T, d, p]
+        delta = weighted.mT @ (self._time_weights * basis)  # [R, d, p]
         entropy = -(P * P.clamp_min(1e-300).log()).sum(1).mean()
-        return time_average(per_step, self.dmp.kernels), {"learner/weight_entropy": float(entropy)}
+        return delta, {"learner/weight_entropy": float(entropy)}
+
+    @cached_property
+    def _time_weights(self) -> Tensor:
+        """``[T, p]`` :func:`time_weights` of the DMP's kernels (computed once)."""
+        return time_weights(self.dmp.kernels)
 
     def projected_costs(self, coefficients: Tensor, costs: Tensor) -> Tensor:
         """``[R, K, T]`` r_t = q_t + ½ Σ_d r_d |θ_d + M_t ε_t,d|², the cost-to-go terms of Table 2.

@@ -6,6 +6,7 @@ from typing import ClassVar
 
 from torch import Tensor
 
+from torchpi2.dmp import HeldParams
 from torchpi2.learners.gradient import GradientLearner, optimal_baseline
 
 
@@ -18,8 +19,8 @@ class Reinforce(GradientLearner):
 
     name: ClassVar[str] = "reinforce"
 
-    def gradient(self, noise: Tensor, immediate: Tensor) -> Tensor:
-        score = self.scores(noise).sum(2)  # [R, K, d, p]
+    def gradient(self, noise: HeldParams, immediate: Tensor) -> Tensor:
+        score = self.score(noise)  # [R, K, d, p]
         J = immediate.sum(-1)[..., None, None]  # [R, K, 1, 1]
         b = optimal_baseline(score.square(), J)
         return ((J - b) * score).mean(1)

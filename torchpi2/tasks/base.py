@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, ClassVar
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import ALPHA_Z, BETA_Z, DMP, Trajectory
+from torchpi2.dmp import ALPHA_Z, BETA_Z, DMP, HeldParams, Trajectory
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -55,6 +55,9 @@ class Task(ABC):
     control_weight: Tensor
     """``[d]`` r_d of the control cost ½ r_d θ_dᵀθ_d per time step."""
 
+    takes_held_params: ClassVar[bool] = True
+    """A task rolls out compact :class:`~torchpi2.dmp.HeldParams` (see ``Objective``)."""
+
     log_reward: Callable[[Tensor], Tensor] | None = None
     """Tasks whose reward can act as an improper probability (for PoWER) define
     ``log_reward(q [..., T]) -> log r̃ [..., T]``; ``None`` for the others."""
@@ -63,15 +66,16 @@ class Task(ABC):
         """``[d, p]`` θ imitating a minimum-jerk movement from start to goal."""
         return self.dmp.fit_minimum_jerk()
 
-    def rollout(self, params: Tensor) -> Trajectory:
-        """Roll out ``[..., T or 1, d, p]`` parameters; trajectories ``[..., T, d]``."""
+    def rollout(self, params: Tensor | HeldParams) -> Trajectory:
+        """Roll out ``[..., T or 1, d, p]`` parameters (or :class:`~torchpi2.dmp.HeldParams`);
+        trajectories ``[..., T, d]``."""
         return self.dmp.rollout(params)
 
     @abstractmethod
     def cost(self, trajectory: Trajectory) -> Tensor:
         """``[..., T]`` state cost per time step, terminal cost included on the last step."""
 
-    def __call__(self, params: Tensor) -> Tensor:
+    def __call__(self, params: Tensor | HeldParams) -> Tensor:
         return self.cost(self.rollout(params))
 
     def describe(self) -> dict[str, float | int | str]:
