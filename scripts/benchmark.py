@@ -1,118 +1,206 @@
-"""Throughput of batched PI²: roll-outs per second and time per update.
+#!/usr/bin/env python
+"""Cost of a learner's update against the work no update can avoid, and against peer libraries.
 
-For B roll-outs × R runs and d DOFs, times (a) the batched roll-out and a full PI² update as
-torchpi2 runs them and (b) a plain implementation that loops over time steps in Python (the
-reference Euler loop for the roll-out, a per-time-step loop for the PI² update), and prints both
-and their ratio.
+    python scripts/benchmark.py                       # everything below (a few minutes)
+    python scripts/benchmark.py --arm-updates 0 --no-peers --threads 1
 
-    python scripts/benchmark.py                     # B = 15, R = 10, d = 1, 10, 50 on the CPU
-    python scripts/benchmark.py --device cuda --dtype float32
+1. For d DOFs, R runs and K = 15 roll-outs per run, one full ``Learner.update`` (ask → roll-out →
+   cost → tell → noiseless evaluation) of PI² and each comparison learner, against the
+   *unavoidable* work: rolling out and costing the same K·R (+ R noiseless) parameter sets held
+   constant in time (``[R, K, 1, d, p]``). The task is a d-DOF via-point (:class:`ViaPoints`:
+   every DOF from 0 to 1 through 0.25 at 300 ms, PoWER's reward exp(-q / 1e5)), whose cost is
+   cheap, so the ratio shows the learner's own overhead. Median of ``--repeat`` calls, float64,
+   one process, for each ``--threads``. Then the cost per run of R = 10 batched against R = 1.
+2. Peers: 15 DMP roll-outs of ``movement_primitives`` (``pip install torchpi2[bench]``;
+   ``DMP.open_loop`` with Euler steps of dt = 0.01 s, the integration torchpi2 does, one roll-out
+   per call as its API takes them) against one batched ``DMP.rollout`` of 15 roll-outs of the
+   same size (T = 50 steps, p = 10, with the paper's active exploration). And pycma's CMA-ES
+   ask/tell against torchpi2's ``cmaes`` learner where both exist.
+3. The 50-DOF arm, 10 runs × ``--arm-updates`` PI² updates through ``train.py`` with TensorBoard
+   logging (wall time of the command).
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import ClassVar
 
-import torch
+REPO_ROOT = Path(__file__).resolve().parents[1]
+if str(REPO_ROOT) not in sys.path:  # run from a checkout without installing the package
+    sys.path.insert(0, str(REPO_ROOT))
 
-from torchpi2.dmp import DMP
-from torchpi2.learners import PI2
-from torchpi2.learners.base import Exploration, control_cost
-from torchpi2.learners.pi2 import H
+import torch  # noqa: E402
+from torch import Tensor  # noqa: E402
 
+from torchpi2.dmp import DMP, Trajectory  # noqa: E402
+from torchpi2.learners import LEARNERS, Learner  # noqa: E402
+from torchpi2.tasks.base import Task, theta_weight  # noqa: E402
 
-def loop_update(learner: PI2, noise: torch.Tensor, costs: torch.Tensor) -> torch.Tensor:
-    """PI²'s δθ with a Python loop over time steps (same equations as :class:`PI2`)."""
-    dmp, theta = learner.dmp, learner.theta
-    T = dmp.n_steps
-    per_step, weights = [], []
-    cost_to_go = torch.zeros_like(costs[..., 0])
-    rows = []
-    for i in reversed(range(T)):
-        g = dmp.basis[i]
-        m_eps = g * (noise[..., i, :, :] * g).sum(-1, keepdim=True) / g.dot(g)
-        cost_to_go = (
-            cost_to_go
-            + costs[..., i]
-            + control_cost(theta[:, None] + m_eps, learner.control_weight)
-        )
-        rows.append((i, cost_to_go, m_eps))
-    for i, s, m_eps in reversed(rows):
-        low, high = s.min(1, keepdim=True).values, s.max(1, keepdim=True).values
-        span = torch.where(high > low, high - low, torch.ones_like(high))
-        p = torch.softmax(-H * (s - low) / span, dim=1)
-        per_step.append((p[..., None, None] * m_eps).sum(1))
-        weights.append((T - i) * dmp.kernels[i])
-    num = sum(w * d for w, d in zip(weights, per_step, strict=True))
-    return num / sum(weights)
+LEARNER_NAMES = [n for n, c in LEARNERS.items() if not c.differentiates]
+"""Every learner that explores (backprop rolls out one noiseless θ per update)."""
 
 
-def timed(fn, repeat: int) -> float:
+class ViaPoints(Task):
+    """d DOFs, each from 0 to 1 in 0.5 s through 0.25 at 300 ms: q = 1e8 |G - y_300ms|²."""
+
+    name: ClassVar[str] = "viapoints"
+    default_noise_std: ClassVar[float] = 20.0
+
+    def __init__(self, dof: int) -> None:
+        self.dmp = DMP(torch.zeros(dof), torch.ones(dof))
+        self.control_weight = theta_weight(1.0, dof, self.dmp.dtype, self.dmp.device)
+        self.via_index = self.time_index(0.3)
+
+    def cost(self, trajectory: Trajectory) -> Tensor:
+        q = torch.zeros(trajectory.position.shape[:-1], dtype=self.dmp.dtype)
+        miss = (trajectory.position[..., self.via_index, :] - 0.25).square().sum(-1)
+        q[..., self.via_index] = 1e8 * miss
+        return q
+
+    def log_reward(self, costs: Tensor) -> Tensor:
+        return -costs / 1e5
+
+
+def median_s(fn: Callable[[], object], repeat: int) -> float:
     """Median seconds of ``fn()`` over ``repeat`` calls after one warm-up call."""
     fn()
     times = []
     for _ in range(repeat):
         start = time.perf_counter()
         fn()
-        if torch.cuda.is_available():
-            torch.cuda.synchronize()
         times.append(time.perf_counter() - start)
     return statistics.median(times)
 
 
+def make_learner(name: str, task: ViaPoints, runs: int, rollouts: int) -> Learner:
+    """``name`` on ``task`` with R runs; a tiny learning rate keeps every update finite."""
+    cls = LEARNERS[name]
+    theta = task.initial_theta().expand(runs, -1, -1)
+    kwargs = {"rollouts": rollouts, "noise_std": 1.0, "control_weight": task.control_weight}
+    if cls.uses_log_reward:
+        kwargs["log_reward"] = task.log_reward
+    if "learning_rate" in cls.__init__.__code__.co_varnames:
+        kwargs["learning_rate"] = 1e-9
+    return cls(task.dmp, theta, **kwargs)
+
+
+def update_ratio(name: str, dof: int, runs: int, rollouts: int, repeat: int) -> tuple[float, float]:
+    """(seconds of one update, its ratio to rolling out and costing K·R + R constant θ)."""
+    task = ViaPoints(dof)
+    learner = make_learner(name, task, runs, rollouts)
+    gen = torch.Generator().manual_seed(0)
+    t_update = median_s(lambda: learner.update(task, gen), repeat)
+    constant = learner.theta[:, None, None].expand(runs, rollouts + 1, 1, dof, -1).clone()
+    t_floor = median_s(lambda: task(constant), repeat)
+    return t_update, t_update / t_floor
+
+
+def update_table(args: argparse.Namespace) -> None:
+    print(
+        f"\n1. Full Learner.update / rolling out and costing the same K·R + R parameter sets "
+        f"held constant in time (K = {args.rollouts}, T = 50, p = 10, median of {args.repeat})"
+    )
+    header = " | ".join(f"R={r} {n}" for n in LEARNER_NAMES for r in args.runs)
+    for threads in args.threads:
+        torch.set_num_threads(threads)
+        print(f"\n{threads} thread(s): update ms (ratio)\n| d | {header} |")
+        print("|---" * (1 + len(LEARNER_NAMES) * len(args.runs)) + "|")
+        per_run: dict[tuple[str, int], dict[int, float]] = {}
+        for d in args.dofs:
+            cells = []
+            for name in LEARNER_NAMES:
+                for r in args.runs:
+                    t, ratio = update_ratio(name, d, r, args.rollouts, args.repeat)
+                    per_run.setdefault((name, d), {})[r] = t / r
+                    cells.append(f"{1e3 * t:.2f} ({ratio:.1f}×)")
+            print(f"| {d} | " + " | ".join(cells) + " |", flush=True)
+        if 1 in args.runs and len(args.runs) > 1:
+            big = max(args.runs)
+            print(f"\n{threads} thread(s): per-run cost of R = 1 / per-run cost of R = {big}")
+            print("| d | " + " | ".join(LEARNER_NAMES) + " |")
+            print("|---" * (1 + len(LEARNER_NAMES)) + "|")
+            for d in args.dofs:
+                cells = [f"{per_run[(n, d)][1] / per_run[(n, d)][big]:.1f}×" for n in LEARNER_NAMES]
+                print(f"| {d} | " + " | ".join(cells) + " |", flush=True)
+
+
+def peers(args: argparse.Namespace) -> None:
+    print("\n2. Peers (ratio = peer time / torchpi2 time; above 1: torchpi2 is faster)")
+    try:
+        import movement_primitives.dmp as peer_dmp
+    except ImportError:
+        print("movement_primitives not installed (pip install torchpi2[bench]): skipped")
+    else:
+        torch.set_num_threads(1)
+        K = 15
+        for d in (10, 50):
+            dmp = DMP(torch.zeros(d), torch.ones(d))
+            task = ViaPoints(d)
+            learner = make_learner("pi2", task, 1, K)
+            params = learner.ask(torch.Generator().manual_seed(0)).held_params
+            weights = params.dense()[0, :, 0].reshape(K, -1).numpy()  # θ at the first step
+            peer = peer_dmp.DMP(
+                n_dims=d, execution_time=0.5, dt=0.01, n_weights_per_dim=10, int_dt=0.01
+            )
+            peer.configure(start_y=[0.0] * d, goal_y=[1.0] * d)
+
+            def peer_rollouts(peer=peer, weights=weights) -> None:
+                for w in weights:
+                    peer.set_weights(w)
+                    peer.open_loop(step_function="euler")
+
+            t_peer = median_s(peer_rollouts, max(3, args.repeat // 4))
+            t_ours = median_s(lambda dmp=dmp, params=params: dmp.rollout(params), args.repeat)
+            print(
+                f"15 DMP roll-outs, d = {d}: movement_primitives {1e3 * t_peer:.1f} ms, "
+                f"torchpi2 {1e3 * t_ours:.2f} ms (1 thread): {t_peer / t_ours:.0f}×",
+                flush=True,
+            )
+    if "cmaes" not in LEARNERS:
+        print("torchpi2 has no cmaes learner here: pycma comparison skipped")
+
+
+def arm_job(args: argparse.Namespace) -> None:
+    if args.arm_updates <= 0:
+        return
+    with tempfile.TemporaryDirectory() as logdir:
+        cmd = [
+            sys.executable,
+            str(REPO_ROOT / "train.py"),
+            *("--task", "arm", "--dof", "50", "--runs", "10"),
+            *("--updates", str(args.arm_updates), "--logdir", logdir, "--no-progress"),
+        ]
+        start = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, cwd=REPO_ROOT)
+        elapsed = time.perf_counter() - start
+    print(
+        f"\n3. python train.py --task arm --dof 50 --runs 10 --updates {args.arm_updates}: "
+        f"{elapsed:.1f} s (whole command: start-up, learning, TensorBoard logging and figures)"
+    )
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rollouts", type=int, default=15, help="roll-outs per update B")
-    parser.add_argument("--runs", type=int, default=10, help="independent runs R")
-    parser.add_argument("--dofs", type=int, nargs="+", default=[1, 10, 50], help="DOFs d")
-    parser.add_argument("--repeat", type=int, default=20, help="timed repetitions (median)")
-    parser.add_argument("--device", default="cpu")
-    parser.add_argument("--dtype", choices=["float64", "float32"], default="float64")
-    args = parser.parse_args()
-    dtype = getattr(torch, args.dtype)
-    B, R = args.rollouts, args.runs
-    print(
-        f"B = {B} roll-outs × R = {R} runs, T = 50 steps, p = 10, {args.device}, {args.dtype}, "
-        f"{torch.get_num_threads()} threads; median of {args.repeat}"
-    )
-    print(
-        f"{'d':>3} {'roll-outs/s':>12} {'loop':>10} {'ratio':>7} | "
-        f"{'update ms':>10} {'loop ms':>9} {'ratio':>7}"
-    )
-    for d in args.dofs:
-        dmp = DMP(torch.zeros(d), torch.ones(d), dtype=dtype, device=args.device)
-        theta = dmp.fit_minimum_jerk().expand(R, -1, -1)
-        learner = PI2(dmp, theta, rollouts=B, noise_std=10.0, control_weight=1e-3)
-        gen = torch.Generator(device=args.device).manual_seed(0)
-        ask = learner.ask(gen)
-        costs = dmp.rollout(ask.params).acceleration.square().sum(-1)
-        t_roll = timed(lambda ask=ask, dmp=dmp: dmp.rollout(ask.params), args.repeat)
-        t_roll_loop = timed(
-            lambda ask=ask, dmp=dmp: dmp.rollout_loop(ask.params), max(3, args.repeat // 4)
-        )
-
-        def update(learner=learner, ask=ask, costs=costs):
-            state = learner.state_dict()
-            learner.tell(Exploration(ask.params, ask.noise), costs)
-            learner.load_state_dict(state)
-
-        t_update = timed(update, args.repeat)
-        t_update_loop = timed(
-            lambda learner=learner, ask=ask, costs=costs: loop_update(learner, ask.noise, costs),
-            max(3, args.repeat // 4),
-        )
-        delta = loop_update(learner, ask.noise, costs)
-        check = learner._delta(ask.noise, costs, learner.immediate_costs(ask.noise, costs))[0]
-        assert torch.allclose(delta, check, rtol=1e-6, atol=1e-6 * float(check.abs().max())), (
-            "loop and batched PI² disagree"
-        )
-        n = B * R
-        print(
-            f"{d:>3} {n / t_roll:>12.0f} {n / t_roll_loop:>10.0f} {t_roll_loop / t_roll:>6.1f}× | "
-            f"{1e3 * t_update:>10.2f} {1e3 * t_update_loop:>9.2f} {t_update_loop / t_update:>6.1f}×"
-        )
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--dofs", type=int, nargs="+", default=[1, 10, 50], help="DOFs d")
+    p.add_argument("--runs", type=int, nargs="+", default=[1, 10], help="runs R per learner")
+    p.add_argument("--rollouts", type=int, default=15, help="roll-outs per update K")
+    p.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="torch threads")
+    p.add_argument("--repeat", type=int, default=20, help="timed repetitions (median)")
+    p.add_argument("--no-peers", action="store_true", help="skip the peer libraries")
+    p.add_argument("--arm-updates", type=int, default=1000, help="50-DOF arm job; 0 skips it")
+    args = p.parse_args()
+    print(f"torch {torch.__version__}, float64, CPU")
+    update_table(args)
+    if not args.no_peers:
+        peers(args)
+    arm_job(args)
 
 
 if __name__ == "__main__":

@@ -52,6 +52,15 @@ class Trajectory:
     acceleration: Tensor
 
 
+def _broadcast(a: torch.Size, b: torch.Size) -> torch.Size:
+    """The broadcast of two shapes (``torch.broadcast_shapes`` costs more than the products)."""
+    n = max(len(a), len(b))
+    a, b = (1,) * (n - len(a)) + tuple(a), (1,) * (n - len(b)) + tuple(b)
+    if any(x != y and 1 not in (x, y) for x, y in zip(a, b, strict=True)):
+        raise ValueError(f"shapes {list(a)} and {list(b)} do not broadcast")
+    return torch.Size(y if x == 1 else x for x, y in zip(a, b, strict=True))
+
+
 @dataclass(frozen=True)
 class HeldParams:
     """Parameters held piecewise constant in time, in compact form.
@@ -88,7 +97,7 @@ class HeldParams:
         """Leading shape, e.g. ``(R, K)``."""
         if self.held is None:
             return self.base.shape[:-2]
-        return torch.broadcast_shapes(self.base.shape[:-2], self.held.shape[:-3])
+        return _broadcast(self.base.shape[:-2], self.held.shape[:-3])
 
     @property
     def shape(self) -> torch.Size:
