@@ -18,6 +18,8 @@
    ask/tell against torchpi2's ``cmaes`` learner where both exist.
 3. The 50-DOF arm, 10 runs × ``--arm-updates`` PI² updates through ``train.py`` with TensorBoard
    logging (wall time of the command).
+4. With ``--dog``: the dog's default job, 10 runs × 100 trials, with MuJoCo's roll-outs on one
+   thread and on every core (``Dog(nthread=...)``; the default is every core).
 """
 
 from __future__ import annotations
@@ -186,6 +188,30 @@ def arm_job(args: argparse.Namespace) -> None:
     )
 
 
+def dog(args: argparse.Namespace) -> None:
+    """The dog's default job (10 runs × 100 trials) with MuJoCo on 1 thread and on all cores."""
+    if not args.dog:
+        return
+    import os
+
+    from torchpi2.jobs import TrainConfig, build
+    from torchpi2.tasks import Dog
+
+    print("\n4. Dog, 10 runs × 100 trials (19 PI² updates, 100 roll-outs of 2 s per run)")
+    for nthread in sorted({1, os.cpu_count() or 1}):
+        task = Dog(nthread=nthread)
+        try:
+            history = build(TrainConfig(task="dog", runs=10, progress=False), task=task).learn()
+        finally:
+            task.close()
+        rollouts = 10 * history.total_rollouts[-1]
+        print(
+            f"MuJoCo on {nthread} thread(s): {history.wall_time_s:.1f} s of learning, "
+            f"{rollouts / history.wall_time_s:.0f} roll-outs/s",
+            flush=True,
+        )
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--dofs", type=int, nargs="+", default=[1, 10, 50], help="DOFs d")
@@ -195,12 +221,14 @@ def main() -> None:
     p.add_argument("--repeat", type=int, default=20, help="timed repetitions (median)")
     p.add_argument("--no-peers", action="store_true", help="skip the peer libraries")
     p.add_argument("--arm-updates", type=int, default=1000, help="50-DOF arm job; 0 skips it")
+    p.add_argument("--dog", action="store_true", help="also time the dog's MuJoCo threads")
     args = p.parse_args()
     print(f"torch {torch.__version__}, float64, CPU")
     update_table(args)
     if not args.no_peers:
         peers(args)
     arm_job(args)
+    dog(args)
 
 
 if __name__ == "__main__":
