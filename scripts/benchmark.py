@@ -9,7 +9,8 @@
    *unavoidable* work: rolling out and costing the same K·R (+ R noiseless) parameter sets held
    constant in time (``[R, K, 1, d, p]``). The task is a d-DOF via-point (:class:`ViaPoints`:
    every DOF from 0 to 1 through 0.25 at 300 ms, PoWER's reward exp(-q / 1e5)), whose cost is
-   cheap, so the ratio shows the learner's own overhead. Median of ``--repeat`` calls, float64,
+   cheap, so the ratio shows the learner's own overhead. Median of ``--repeat`` calls of each,
+   interleaved (update, unavoidable, update, ...) so that both see the same machine load, float64,
    one process, for each ``--threads``. Then the cost per run of R = 10 batched against R = 1.
 2. Peers: 15 DMP roll-outs of ``movement_primitives`` (``pip install torchpi2[bench]``;
    ``DMP.open_loop`` with Euler steps of dt = 0.01 s, the integration torchpi2 does, one roll-out
@@ -70,15 +71,17 @@ class ViaPoints(Task):
         return -costs / 1e5
 
 
-def median_s(fn: Callable[[], object], repeat: int) -> float:
-    """Median seconds of ``fn()`` over ``repeat`` calls after one warm-up call."""
-    fn()
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
+def paired_median_s(fns: list[Callable[[], object]], repeat: int) -> list[float]:
+    """Median seconds of each ``fn()``, the calls interleaved so that all see the same load."""
+    for fn in fns:
         fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeat):
+        for fn, out in zip(fns, times, strict=True):
+            start = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - start)
+    return [statistics.median(t) for t in times]
 
 
 def make_learner(name: str, task: ViaPoints, runs: int, rollouts: int) -> Learner:
@@ -98,9 +101,10 @@ def update_ratio(name: str, dof: int, runs: int, rollouts: int, repeat: int) -> 
     task = ViaPoints(dof)
     learner = make_learner(name, task, runs, rollouts)
     gen = torch.Generator().manual_seed(0)
-    t_update = median_s(lambda: learner.update(task, gen), repeat)
     constant = learner.theta[:, None, None].expand(runs, rollouts + 1, 1, dof, -1).clone()
-    t_floor = median_s(lambda: task(constant), repeat)
+    t_update, t_floor = paired_median_s(
+        [lambda: learner.update(task, gen), lambda: task(constant)], repeat
+    )
     return t_update, t_update / t_floor
 
 
@@ -158,8 +162,10 @@ def peers(args: argparse.Namespace) -> None:
                     peer.set_weights(w)
                     peer.open_loop(step_function="euler")
 
-            t_peer = median_s(peer_rollouts, max(3, args.repeat // 4))
-            t_ours = median_s(lambda dmp=dmp, params=params: dmp.rollout(params), args.repeat)
+            t_peer, t_ours = paired_median_s(
+                [peer_rollouts, lambda dmp=dmp, params=params: dmp.rollout(params)],
+                max(3, args.repeat // 4),
+            )
             print(
                 f"15 DMP roll-outs, d = {d}: movement_primitives {1e3 * t_peer:.1f} ms, "
                 f"torchpi2 {1e3 * t_ours:.2f} ms (1 thread): {t_peer / t_ours:.0f}×",
