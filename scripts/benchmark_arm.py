@@ -51,10 +51,10 @@ def time_update(dof: int, runs: int, rollouts: int, repeats: int) -> dict[str, f
         learner.update(task, gen)
     row = {"update": median_ms(lambda: learner.update(task, gen), repeats)}
     exploration = learner.ask(gen)
-    rollout = task.rollout(exploration.params)
+    rollout = task.rollout(exploration.held_params)
     costs = task.cost(rollout)
     row["ask"] = median_ms(lambda: learner.ask(gen), repeats)
-    row["roll-out"] = median_ms(lambda: task.rollout(exploration.params), repeats)
+    row["roll-out"] = median_ms(lambda: task.rollout(exploration.held_params), repeats)
     row["cost"] = median_ms(lambda: task.cost(rollout), repeats)
     state = learner.state_dict()
 

@@ -43,6 +43,8 @@ class NoiseSampler:
         first[1:] = self.segment[1:] != self.segment[:-1]
         self.draw_starts = first
         """``[T]`` True at the time step where each held draw starts (for likelihoods)."""
+        self.starts = first.nonzero()[:, 0]
+        """``[S]`` the time step where each held draw starts (computed once: no device sync)."""
         columns = self.mask[first].argmax(-1)
         self.distinct = mode == "constant" or columns.unique().numel() == columns.numel()
         """Whether every held draw perturbs a basis function of its own."""

@@ -35,7 +35,7 @@ class GPOMDP(GradientLearner):
             x = noise.base / var[:, None]  # [R, K, d, p]
             G0 = G[..., 0, None, None]
             return ((G0 - optimal_baseline(x.square(), G0)) * x).mean(1)
-        starts = noise.starts
+        starts = self.sampler.starts
         x = noise.held / var[:, None]  # [R, K, S, d, w]
         Gs = G[..., starts, None, None]  # [R, K, S, 1, 1]
         per_draw = ((Gs - optimal_baseline(x.square(), Gs)) * x).mean(1)  # [R, S, d, w]

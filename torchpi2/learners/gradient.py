@@ -60,7 +60,7 @@ class GradientLearner(Learner):
         if not self.is_drawn(noise):
             return self.scores(noise).sum(2)
         std = self.current_std()[:, None]  # [d, 1]
-        return noise.total() / std.square()
+        return noise.total(self.sampler.starts) / std.square()
 
     def scores(self, noise: HeldParams) -> Tensor:
         """Per-time-step log-likelihood gradients ``[R, K, T, d, p]``: ε / σ² where a held draw
