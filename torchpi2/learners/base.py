@@ -114,6 +114,12 @@ def projection_coefficients(noise: Tensor | HeldParams, basis: Tensor) -> Tensor
     return (noise @ basis[:, :, None])[..., 0] / basis.square().sum(-1)[:, None]
 
 
+def explored_mean(std: Tensor) -> Tensor:
+    """Mean noise std for logging: over DOFs of a ``[d]`` std, over the explored (non-zero)
+    entries of a ``[T, d]`` one."""
+    return std[std > 0].mean() if std.dim() == 2 else std.mean()
+
+
 def cost_to_go(costs: Tensor) -> Tensor:
     """S_i = Σ_{j≥i} c_j along the last dimension: ``[..., T] -> [..., T]``."""
     return costs.flip(-1).cumsum(-1).flip(-1)
@@ -190,7 +196,9 @@ class Learner(ABC):
         dmp: the DMP set (its basis functions and time steps).
         theta: initial parameters ``[d, p]`` or ``[R, d, p]`` (R runs).
         rollouts: roll-outs per update ``K``.
-        noise_std: exploration standard deviation in θ units, a float or ``[d]``.
+        noise_std: exploration standard deviation in θ units, a float, ``[d]``, or ``[T, d]``
+            per time step and DOF (``>= 0``, e.g. from a task's
+            :meth:`~torchpi2.tasks.Task.exploration_std` that explores only part of the movement).
         control_weight: control-cost weight r_d, a float or ``[d]`` (see module docstring).
         exploration: ``"active"`` (noise on the most active basis function) or ``"constant"``.
         anneal_updates: if set (U), the noise std of update u (0, 1, ...) is
@@ -231,9 +239,20 @@ class Learner(ABC):
                 f"theta must be [d={dmp.dof}, p={dmp.n_basis}] or [R, d, p], "
                 f"got {tuple(theta.shape)}"
             )
-        std = torch.as_tensor(noise_std, **kw).expand(dmp.dof).clone()
-        if not bool(torch.isfinite(std).all()) or bool((std <= 0).any()):
-            raise ValueError(f"noise std must be positive and finite, got {noise_std}")
+        std = torch.as_tensor(noise_std, **kw)
+        if std.dim() == 2:
+            if std.shape != (dmp.n_steps, dmp.dof):
+                raise ValueError(
+                    f"a per-step noise std must be [T={dmp.n_steps}, d={dmp.dof}], "
+                    f"got {list(std.shape)}"
+                )
+            if not bool(torch.isfinite(std).all()) or bool((std < 0).any()) or not std.any():
+                raise ValueError("per-step noise std must be finite, >= 0 and not all zero")
+            std = std.clone()
+        else:
+            std = std.expand(dmp.dof).clone()
+            if not bool(torch.isfinite(std).all()) or bool((std <= 0).any()):
+                raise ValueError(f"noise std must be positive and finite, got {noise_std}")
         needed, why = self.required_rollouts(dmp)
         if rollouts < needed:
             raise ValueError(
@@ -277,7 +296,7 @@ class Learner(ABC):
         return self.theta.shape[0]
 
     def current_std(self) -> Tensor:
-        """``[d]`` exploration std of the next update (after annealing)."""
+        """``[d]`` (or ``[T, d]``) exploration std of the next update (after annealing)."""
         if self.anneal_updates is None:
             return self.noise_std
         frac = max(self.anneal_min, 1.0 - self.updates / self.anneal_updates)
@@ -333,7 +352,7 @@ class Learner(ABC):
                 "charts/rollout_cost_mean": float(totals.mean()),
                 "charts/rollout_cost_min": float(totals.min(1).values.mean()),
                 "charts/rollout_cost_max": float(totals.max(1).values.mean()),
-                "charts/noise_std": float(std.mean()),
+                "charts/noise_std": float(explored_mean(std)),
                 "learner/update_norm": float(delta.flatten(1).norm(dim=1).mean()),
             }
         )
@@ -474,7 +493,7 @@ class Learner(ABC):
             "learner": self.name,
             "rollouts": self.rollouts,
             "reuse": self.reuse,
-            "noise_std": float(self.noise_std.mean()),
+            "noise_std": float(explored_mean(self.noise_std)),
             "exploration": self.sampler.mode,
             "anneal_updates": self.anneal_updates or 0,
             "runs": self.runs,

@@ -43,6 +43,8 @@ class NoiseSampler:
         first[1:] = self.segment[1:] != self.segment[:-1]
         self.draw_starts = first
         """``[T]`` True at the time step where each held draw starts (for likelihoods)."""
+        self.steps = torch.arange(dmp.n_steps, device=dmp.device)
+        """``[T]`` each time step its own segment (the form of noise with a per-step std)."""
         self.starts = first.nonzero()[:, 0]
         """``[S]`` the time step where each held draw starts (computed once: no device sync)."""
         columns = self.mask[first].argmax(-1)
@@ -55,13 +57,15 @@ class NoiseSampler:
 
         Args:
             batch: leading shape, e.g. ``(R, K)`` for R runs of K roll-outs.
-            std: ``[d]`` (or broadcastable) standard deviation per DOF, in θ units.
+            std: ``[d]`` (or broadcastable) standard deviation per DOF, in θ units, or ``[T, d]``
+                per time step and DOF (a held draw is scaled by the std of each step).
             generator: source of randomness (on the DMP's device).
 
         Returns:
             Noise ε whose :meth:`~torchpi2.dmp.HeldParams.dense` form is ``[*batch, T, d, p]``,
             zero outside the explored basis functions: ``base`` ``[*batch, d, p]`` holds the
-            ``"constant"`` draws, ``held`` ``[*batch, S, d, 1]`` the ``"active"`` ones.
+            ``"constant"`` draws, ``held`` ``[*batch, S, d, 1]`` the ``"active"`` ones; with a
+            per-step std, ``held`` is ``[*batch, T, d, 1 or p]``, one entry per step.
         """
         width = self.n_basis if self.mode == "constant" else 1
         draws = torch.randn(
@@ -70,6 +74,10 @@ class NoiseSampler:
             dtype=self.dtype,
             device=self.device,
         )
+        if std.dim() == 2:  # [T, d]: the held draws scaled per step, one "segment" per step
+            per_step = draws[..., self.segment, :, :] * std[:, :, None]  # [*batch, T, d, width]
+            zero = torch.zeros(self.dof, self.n_basis, dtype=self.dtype, device=self.device)
+            return HeldParams(zero, per_step, self.steps, self.mask)
         draws = draws * std.reshape(-1, 1)
         if self.mode == "constant":
             return HeldParams(draws[..., 0, :, :], None, self.segment, self.mask)

@@ -55,18 +55,27 @@ class GradientLearner(Learner):
         Each held draw ε ~ N(0, σ²) contributes ε / σ² once, at the time step where it is drawn;
         summed over time this is the score of the whole roll-out, computed from the draws
         without expanding them over time. Valid for freshly drawn noise only (not for
-        re-expressed, reused roll-outs, which these learners refuse).
+        re-expressed, reused roll-outs, which these learners refuse). With a per-step std
+        ``[T, d]`` (its noise is drawn per step, see :class:`NoiseSampler`) it is the sum of
+        :meth:`scores`.
         """
-        if not self.is_drawn(noise):
+        if not self.is_drawn(noise) or self.current_std().dim() == 2:
             return self.scores(noise).sum(2)
         std = self.current_std()[:, None]  # [d, 1]
         return noise.total(self.sampler.starts) / std.square()
 
-    def scores(self, noise: HeldParams) -> Tensor:
+    def scores(self, noise: HeldParams | Tensor) -> Tensor:
         """Per-time-step log-likelihood gradients ``[R, K, T, d, p]``: ε / σ² where a held draw
-        starts, 0 elsewhere (expanded over time; :meth:`score` is their sum)."""
-        std = self.current_std()[:, None]  # [d, 1]
-        return noise.dense() * self.sampler.draw_starts[:, None, None] / std.square()
+        starts, 0 elsewhere (expanded over time; :meth:`score` is their sum). With a per-step
+        std ``[T, d]``, σ is the std at that step, and a draw that starts where σ = 0
+        contributes nothing. ``noise`` may also be a dense ``[R, K, T, d, p]`` tensor."""
+        dense = noise if isinstance(noise, Tensor) else noise.dense()
+        std = self.current_std()
+        if std.dim() == 2:  # [T, d]: per time step
+            inv = torch.where(std > 0, std.square().reciprocal(), torch.zeros_like(std))
+            return dense * (self.sampler.draw_starts[:, None] * inv)[:, :, None]
+        std = std[:, None]  # [d, 1]
+        return dense * self.sampler.draw_starts[:, None, None] / std.square()
 
     def is_drawn(self, noise: HeldParams) -> bool:
         """Whether ``noise`` is in the compact form this learner's sampler draws."""

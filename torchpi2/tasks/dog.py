@@ -36,6 +36,11 @@ the abduction joints start and end at 0 (g − y₀ = 0 would switch them off) a
 0–0.5 rad on the others, so with 1 rad θ has the same meaning on every joint and so has the one
 exploration std.
 
+Exploration (:meth:`Dog.exploration_std`, not the paper's): the noise is confined to the
+hip-flexion and knee joints during 0.3–0.8 s; noise earlier is integrated by the DMPs into every
+later step and tips the robot over, noise on the abduction joints only rolls it. Measured against
+the paper's exploration in ``experiments/results/dog/candidates.md``.
+
 The seed movement is :mod:`torchpi2.tasks.dog_seed`; figures and frames are
 :mod:`torchpi2.tasks.dog_views`.
 """
@@ -66,6 +71,11 @@ GOAL = 0.6
 ROLL_THRESHOLD, YAW_THRESHOLD, ANGLE_WEIGHT = 0.3, 0.1, 100.0
 TERMINAL_WEIGHT = 50000.0
 A1, A2 = 1e-6, 1e-8
+EXPLORED_WINDOW = (0.3, 0.8)
+"""Time window [s] in which θ is explored (:meth:`Dog.exploration_std`): crouch, push, flight and
+landing; the measurements that chose it: ``experiments/results/dog/candidates.md``."""
+EXPLORED_JOINTS = ("hip_flex", "knee")
+"""Joints explored (:meth:`Dog.exploration_std`); the abduction joints keep the seed's θ (zero)."""
 
 
 def jump_cost(
@@ -118,7 +128,7 @@ class Dog(Task):
     """
 
     name: ClassVar[str] = "dog"
-    default_noise_std: ClassVar[float] = 75.0  # the sweep in experiments/results/dog/sweep.md
+    default_noise_std: ClassVar[float] = 300.0  # experiments/results/dog/candidates.md
     default_updates: ClassVar[int] = 19  # 10 + 18 × 5 = 100 roll-outs
     default_rollouts: ClassVar[int] = 10
     default_reuse: ClassVar[int] = 5
@@ -167,6 +177,20 @@ class Dog(Task):
     def initial_theta(self) -> Tensor:
         """``[12, p]`` the DMP fit of the seed jump."""
         return self.seed.theta.to(self.dmp.device, self.dmp.dtype, copy=True)
+
+    def exploration_std(self, noise_std: float) -> Tensor:
+        """``[T, 12]`` exploration std: ``noise_std`` on :data:`EXPLORED_JOINTS` during
+        :data:`EXPLORED_WINDOW`, zero elsewhere.
+
+        Noise before the crouch is integrated by the DMPs into every later step and tips the
+        robot over long before it moves the push; noise on the abduction joints only rolls it.
+        """
+        start, end = EXPLORED_WINDOW
+        kw = {"dtype": self.dmp.dtype, "device": self.dmp.device}
+        times = self.dmp.times.to(**kw)
+        steps = ((times >= start - 1e-9) & (times < end - 1e-9)).to(**kw)
+        joints = torch.tensor([name.endswith(EXPLORED_JOINTS) for name in qd.JOINT_NAMES], **kw)
+        return noise_std * steps[:, None] * joints
 
     def close(self) -> None:
         """Stop MuJoCo's roll-out threads (the task cannot simulate afterwards)."""
