@@ -49,6 +49,7 @@ def test_select_cat_and_wrap_keep_the_dense_values(mode):
     assert torch.equal(picked[1], noise.dense()[1, [0, 3]])
     joined = noise.select(index).cat(noise)
     assert torch.equal(joined.dense(), torch.cat([picked, noise.dense()], dim=1))
+    assert torch.equal(noise.first_step(), noise.dense()[:, :, 0])
     wrapped = HeldParams.wrap(noise.dense())
     assert torch.equal(wrapped.dense(), noise.dense())
     assert close(wrapped.dot(dmp.basis), noise.dot(dmp.basis))

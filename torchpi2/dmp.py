@@ -118,6 +118,13 @@ class HeldParams:
             return base.expand(self.shape)
         return base + self.held[..., self.segment, :, :] * self.mask[:, None, :]
 
+    def first_step(self) -> Tensor:
+        """``[..., d, p]`` θ of the first time step (all of it for parameters constant in time)."""
+        base = self.base.expand(*self.batch_shape, *self.base.shape[-2:])
+        if self.held is None:
+            return base
+        return base + self.held[..., self.segment[0], :, :] * self.mask[0]
+
     def shift(self, offset: Tensor) -> HeldParams:
         """θ_t + offset for an offset ``[..., d, p]`` constant in time."""
         return HeldParams(self.base + offset, self.held, self.segment, self.mask)

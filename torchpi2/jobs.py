@@ -105,7 +105,8 @@ class TrainConfig:
     )
     noise_std: float | None = option(
         None,
-        f"exploration noise std in θ units; {TUNED_DEFAULT}, else the task's",
+        f"exploration noise std in θ units; {TUNED_DEFAULT}, else the learner's initial std "
+        "(pi2cma, pibb, cmaes: 300 for every task), else the task's",
         check=POSITIVE,
         metavar="SIGMA",
     )
@@ -123,10 +124,11 @@ class TrainConfig:
         check=NON_NEGATIVE_INT,
         metavar="K",
     )
-    exploration: str = option(
-        "active",
+    exploration: str | None = option(
+        None,
         "active: noise on the most active basis function, held while it stays most active "
-        "(the paper's); constant: noise on all basis functions, held for the roll-out",
+        "(the paper's); constant: noise on all basis functions, held for the roll-out; "
+        "default: the learner's (active; constant for pi2cma, pibb, cmaes)",
         choices=MODES,
     )
     anneal: bool = option(
@@ -236,9 +238,14 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
         config,
         updates=task_cls.default_updates if config.updates is None else config.updates,
         rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
-        noise_std=table.get("noise_std", task_cls.default_noise_std)
+        noise_std=table.get(
+            "noise_std", learner_cls.default_noise_std or task_cls.default_noise_std
+        )
         if config.noise_std is None
         else config.noise_std,
+        exploration=learner_cls.default_exploration
+        if config.exploration is None
+        else config.exploration,
         reuse=int(table.get("reuse", default_reuse)) if config.reuse is None else config.reuse,
         learning_rate=table.get("learning_rate")
         if config.learning_rate is None
@@ -270,7 +277,7 @@ def differentiable_defaults(config: TrainConfig, table: dict[str, Any]) -> Train
             ("noise_std", config.noise_std is not None),
             ("reuse", config.reuse not in (None, 0)),
             ("anneal", config.anneal),
-            ("exploration", config.exploration != "active"),
+            ("exploration", config.exploration not in (None, "active")),
         )
         if bad
     ]
@@ -281,6 +288,7 @@ def differentiable_defaults(config: TrainConfig, table: dict[str, Any]) -> Train
     return dataclasses.replace(
         config,
         updates=task_cls.default_updates if config.updates is None else config.updates,
+        exploration="active",
         learning_rate=table.get("learning_rate")
         if config.learning_rate is None
         else config.learning_rate,
