@@ -16,7 +16,8 @@
    ``DMP.open_loop`` with Euler steps of dt = 0.01 s, the integration torchpi2 does, one roll-out
    per call as its API takes them) against one batched ``DMP.rollout`` of 15 roll-outs of the
    same size (T = 50 steps, p = 10, with the paper's active exploration). And pycma's CMA-ES
-   ask/tell against torchpi2's ``cmaes`` learner where both exist.
+   ask/tell against torchpi2's ``cmaes`` learner (one run, n = d·p, λ = 15, the same
+   precomputed costs every generation, so only the strategy's own work is timed).
 3. The 50-DOF arm, 10 runs × ``--arm-updates`` PI² updates through ``train.py`` with TensorBoard
    logging (wall time of the command).
 4. With ``--dog``: the dog's default job, 10 runs × 100 trials, with MuJoCo's roll-outs on one
@@ -173,6 +174,36 @@ def peers(args: argparse.Namespace) -> None:
             )
     if "cmaes" not in LEARNERS:
         print("torchpi2 has no cmaes learner here: pycma comparison skipped")
+        return
+    try:
+        import cma
+    except ImportError:
+        print("cma not installed (pip install torchpi2[bench]): pycma comparison skipped")
+        return
+    torch.set_num_threads(1)
+    for d in (10, 50):
+        n, lam = d * 10, 15
+        task = ViaPoints(d)
+        learner = make_learner("cmaes", task, 1, lam)
+        gen = torch.Generator().manual_seed(0)
+        q = torch.rand(1, lam, task.dmp.n_steps, dtype=torch.float64, generator=gen)
+        f = q.sum(-1)[0].tolist()
+
+        def ours(learner=learner, q=q, gen=gen) -> None:
+            learner.tell(learner.ask(gen), q)
+
+        es = cma.CMAEvolutionStrategy([0.0] * n, 1.0, {"popsize": lam, "verbose": -9, "seed": 1})
+
+        def peer(es=es, f=f) -> None:
+            es.tell(es.ask(), f)
+
+        t_peer, t_ours = paired_median_s([peer, ours], args.repeat)
+        print(
+            f"CMA-ES ask + tell, n = {n} (d = {d} × p = 10), λ = {lam}, same precomputed costs: "
+            f"pycma {cma.__version__.split()[0]} {1e3 * t_peer:.2f} ms, torchpi2 cmaes "
+            f"{1e3 * t_ours:.2f} ms (1 thread): {t_peer / t_ours:.1f}×",
+            flush=True,
+        )
 
 
 def arm_job(args: argparse.Namespace) -> None:
