@@ -32,15 +32,17 @@ def _value_type(f: dataclasses.Field) -> type:
     return args[0] if args else hint
 
 
-def _parse(kind: type, check: Any) -> Callable[[str], Any]:
-    """An argparse type: text → value of ``kind``, then the field's check, as one-line errors."""
-    noun = {int: "an integer", float: "a number"}.get(kind, "a value")
+def _parse(kind: Callable[[str], Any], check: Any) -> Callable[[str], Any]:
+    """An argparse type: text → value of ``kind`` (a type, or a field's ``parse``), then the
+    field's check, as one-line errors."""
+    noun = {int: "an integer", float: "a number"}.get(kind)
 
     def parse(text: str) -> Any:
         try:
             value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be {noun}, got {text!r}") from None
+        except ValueError as err:
+            message = f"must be {noun}, got {text!r}" if noun else str(err)
+            raise argparse.ArgumentTypeError(message) from None
         if check is not None:
             try:
                 check(value)
@@ -76,7 +78,7 @@ def parser() -> argparse.ArgumentParser:
         p.add_argument(
             flag(f.name),
             dest=f.name,
-            type=_parse(kind, meta["check"]) if meta["choices"] is None else str,
+            type=_parse(meta["parse"] or kind, meta["check"]) if meta["choices"] is None else str,
             choices=meta["choices"],
             default=f.default,
             metavar=meta["metavar"],

@@ -69,6 +69,29 @@ NON_NEGATIVE = Check(lambda x: _finite(x) and x >= 0, "zero or a positive number
 SEED = Check(lambda x: _integer(x) and 0 <= x < SEED_LIMIT, "an integer in [0, 2^63)")
 
 
+@dataclass(frozen=True)
+class Numbers:
+    """Command-line text → comma-separated finite numbers, as many as one of ``lengths`` (any
+    number if empty): a float where one number is allowed and given, else a tuple. Raises
+    ``ValueError`` with a one-line message."""
+
+    lengths: tuple[int, ...] = ()
+
+    def __call__(self, text: str) -> float | tuple[float, ...]:
+        try:
+            values = tuple(float(part) for part in text.split(","))
+        except ValueError:
+            raise ValueError(f"expected comma-separated numbers, got {text!r}") from None
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"must be finite numbers, got {text!r}")
+        if self.lengths and len(values) not in self.lengths:
+            want = ", ".join(map(str, self.lengths[:-1])) + " or " * (len(self.lengths) > 1)
+            raise ValueError(
+                f"expected {want}{self.lengths[-1]} numbers, got {len(values)}: {text!r}"
+            )
+        return values[0] if len(values) == 1 and 1 in self.lengths else values
+
+
 def option(
     default: Any,
     help: str,
@@ -77,15 +100,17 @@ def option(
     choices: Sequence[str] | None = None,
     metavar: str | None = None,
     target: str = "job",
+    parse: Callable[[str], Any] | None = None,
 ) -> Any:
     """A :class:`TrainConfig` field: its default, ``--help`` text, check and choices.
 
     ``target`` says who receives the value: ``"job"``, or ``"task"`` / ``"learner"`` for a
     constructor keyword of the task or learner (passed only when not ``None``; a task or learner
-    that does not take it refuses it by name).
+    that does not take it refuses it by name). ``parse`` turns the flag's text into the value
+    (e.g. :class:`Numbers`) where the field's type cannot.
     """
     meta = {"help": help, "check": check, "choices": choices, "metavar": metavar, "target": target}
-    return field(default=default, metadata=meta)
+    return field(default=default, metadata={**meta, "parse": parse})
 
 
 TUNED_DEFAULT = "default: the tuned table (torchpi2/defaults.py) for the learner and task"
@@ -157,8 +182,61 @@ class TrainConfig:
     )
     urdf: str | None = option(
         None,
-        "arm: the robot, a planar serial chain with an end-effector link 'ee'",
+        "arm: the robot, any serial-chain URDF, planar or in 3-D",
         metavar="PATH",
+        target="task",
+    )
+    ee: str | None = option(
+        None,
+        "arm: the end-effector link of the URDF; its movable joints from the root are the DOFs "
+        "(default: the link 'ee')",
+        metavar="LINK",
+        target="task",
+    )
+    via: float | tuple[float, ...] | None = option(
+        None,
+        "via-point G: X for viapoint; X,Y,Z in the robot's root frame for arm (X,Y for an arm in "
+        "the x-y plane); default: the task's",
+        parse=Numbers((1, 2, 3)),
+        metavar="X[,Y[,Z]]",
+        target="task",
+    )
+    via_time: float | None = option(
+        None,
+        "arm, viapoint: when to pass through G, seconds; default: the task's (0.3)",
+        check=POSITIVE,
+        metavar="SECONDS",
+        target="task",
+    )
+    start_joints: tuple[float, ...] | None = option(
+        None,
+        "arm: start posture, within the joint limits; default: zeros clamped into them",
+        parse=Numbers(),
+        metavar="Q1,...,Qd",
+        target="task",
+    )
+    goal_joints: tuple[float, ...] | None = option(
+        None,
+        "arm: goal posture, within the joint limits",
+        parse=Numbers(),
+        metavar="Q1,...,Qd",
+        target="task",
+    )
+    goal_xyz: tuple[float, ...] | None = option(
+        None,
+        "arm: end-effector goal, solved by inverse kinematics from the start posture; default: "
+        "the planar semicircle clamped into the limits",
+        parse=Numbers((3,)),
+        metavar="X,Y,Z",
+        target="task",
+    )
+    limit_weight: float | None = option(
+        None,
+        "arm: weight of the squared excursion outside the URDF's joint limits per time step "
+        "(penalised, not clamped; continuous joints have none), 0 off; default: 1e8 with --urdf, "
+        "0 for the paper's arms of --dof",
+        check=NON_NEGATIVE,
+        metavar="W",
         target="task",
     )
     fisher: str | None = option(
