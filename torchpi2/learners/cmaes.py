@@ -8,7 +8,7 @@ from typing import Any, ClassVar
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import DMP
+from torchpi2.dmp import DMP, HeldParams
 from torchpi2.learners.base import Exploration, Learner
 from torchpi2.learners.covariance import (
     INITIAL_STD,
@@ -90,16 +90,16 @@ class CMAES(Learner):
         """λ samples ε = σ B D z per run, the same at every time step."""
         eps = gaussian(self.B * self.D[:, None, :], self.rollouts, generator)  # [R, K, n]
         eps = eps * self.sigma[:, None, None]
-        shape = (self.runs, self.rollouts, 1, self.dmp.dof, self.dmp.n_basis)
-        noise = eps.reshape(shape).expand(-1, -1, self.dmp.n_steps, -1, -1)
-        return Exploration(self.theta[:, None, None] + noise, noise)
+        eps = eps.reshape(self.runs, self.rollouts, self.dmp.dof, self.dmp.n_basis)
+        noise = HeldParams(eps, None, self.sampler.segment, self.sampler.mask)  # held in time
+        return Exploration(noise.shift(self.theta[:, None]), noise)
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, immediate: Tensor
+        self, noise: HeldParams, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
         r, n = self.runs, self.C.shape[-1]
         best = immediate.sum(-1).argsort(dim=1)[:, : self.mu]  # [R, μ]
-        y = noise[:, :, 0].reshape(r, -1, n) / self.sigma[:, None, None]  # [R, K, n]
+        y = noise.first_step().reshape(r, -1, n) / self.sigma[:, None, None]  # [R, K, n]
         y = y.gather(1, best[..., None].expand(-1, -1, n))  # [R, μ, n], best first
         y_w = self.weights @ y  # [R, n]
         whitened = self.B @ ((self.B.mT @ y_w[..., None])[..., 0] / self.D)[..., None]

@@ -19,7 +19,7 @@ from typing import Any, ClassVar
 import torch
 from torch import Tensor
 
-from torchpi2.dmp import DMP
+from torchpi2.dmp import DMP, HeldParams
 from torchpi2.learners.base import Exploration, Learner
 
 INITIAL_STD = 300.0
@@ -188,15 +188,15 @@ class CovarianceLearner(Learner):
         """ε ~ N(0, Σ_d) per run, roll-out and DOF, the same at every time step."""
         k = self.rollouts if self._kept is None else self.rollouts - self.reuse
         eps = gaussian(self.factor, k, generator)  # [R, K, d, p]
-        noise = eps[:, :, None].expand(-1, -1, self.dmp.n_steps, -1, -1)
-        return Exploration(self.theta[:, None, None] + noise, noise)
+        noise = HeldParams(eps, None, self.sampler.segment, self.sampler.mask)  # held in time
+        return Exploration(noise.shift(self.theta[:, None]), noise)
 
-    def adapt(self, noise: Tensor, weights: Tensor) -> dict[str, float]:
+    def adapt(self, noise: HeldParams, weights: Tensor) -> dict[str, float]:
         """Re-estimate Σ from the roll-outs of this update.
 
         Args:
-            noise: ``[R, K, T, d, p]`` ε relative to the θ they were drawn around (held, so the
-                first time step is used).
+            noise: ε relative to the θ they were drawn around (held, so the first time step is
+                used), compact (dense ``[R, K, T, d, p]``).
             weights: ``[R, K]`` probability of each roll-out, or ``[R, K, p, p]`` one per roll-out
                 and covariance entry (Σ̂_jl = Σ_k P_k,jl ε_k,j ε_k,l, for PI²-CMA's temporal
                 average).
@@ -205,7 +205,7 @@ class CovarianceLearner(Learner):
             ``learner/`` metrics of the new covariance.
         """
         if self.covariance_learning_rate > 0:
-            eps = noise[:, :, 0]
+            eps = noise.first_step()  # [R, K, d, p]
             if weights.dim() == 2:
                 estimate = weighted_covariance(eps.transpose(1, 2), weights[:, None])
             else:

@@ -7,6 +7,7 @@ from typing import ClassVar
 import torch
 from torch import Tensor
 
+from torchpi2.dmp import HeldParams
 from torchpi2.learners.covariance import CovarianceLearner
 from torchpi2.learners.pi2 import PI2
 
@@ -27,7 +28,7 @@ class PI2CMA(CovarianceLearner, PI2):
     name: ClassVar[str] = "pi2cma"
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, immediate: Tensor
+        self, noise: HeldParams, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
         c, P = self.probabilities(noise, costs)  # P [R, K, T]
         delta, metrics = self.mean_update(c, P)

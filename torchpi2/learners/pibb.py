@@ -6,6 +6,7 @@ from typing import ClassVar
 
 from torch import Tensor
 
+from torchpi2.dmp import HeldParams
 from torchpi2.learners.covariance import CovarianceLearner
 from torchpi2.learners.pi2 import H, path_integral_weights, weight_entropy
 
@@ -21,10 +22,10 @@ class PIBB(CovarianceLearner):
     name: ClassVar[str] = "pibb"
 
     def _delta(
-        self, noise: Tensor, costs: Tensor, immediate: Tensor
+        self, noise: HeldParams, costs: Tensor, immediate: Tensor
     ) -> tuple[Tensor, dict[str, float]]:
         P = path_integral_weights(immediate.sum(-1, keepdim=True), H)[..., 0]  # [R, K]
-        delta = (P[..., None, None] * noise[:, :, 0]).sum(1)  # [R, d, p]
+        delta = (P[..., None, None] * noise.first_step()).sum(1)  # [R, d, p]
         metrics = {"learner/weight_entropy": weight_entropy(P)}
         metrics.update(self.adapt(noise, P))
         return delta, metrics
