@@ -14,10 +14,7 @@ T" is FK of every time step of the K·R roll-outs, which the cost avoids.
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -25,6 +22,7 @@ if str(REPO_ROOT) not in sys.path:  # run from a checkout without installing the
     sys.path.insert(0, str(REPO_ROOT))
 
 import torch  # noqa: E402
+from timing import median_ms  # noqa: E402
 
 from torchpi2.jobs import TrainConfig, build  # noqa: E402
 
@@ -32,15 +30,6 @@ from torchpi2.jobs import TrainConfig, build  # noqa: E402
 def make_job(dof: int, runs: int, rollouts: int):
     """PI² on the ``dof``-DOF arm with the task's noise, built as ``train.py`` builds it."""
     return build(TrainConfig(task="arm", dof=dof, runs=runs, rollouts=rollouts, progress=False))
-
-
-def median_ms(fn: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
 
 
 def time_update(dof: int, runs: int, rollouts: int, repeats: int) -> dict[str, float]:

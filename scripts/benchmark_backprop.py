@@ -19,10 +19,8 @@ Both learners run in the same process on the same threads (``--threads``, defaul
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -30,6 +28,7 @@ if str(REPO_ROOT) not in sys.path:  # run from a checkout without installing the
     sys.path.insert(0, str(REPO_ROOT))
 
 import torch  # noqa: E402
+from timing import median_ms  # noqa: E402
 
 from torchpi2.jobs import TrainConfig, build  # noqa: E402
 
@@ -38,15 +37,6 @@ def arm_job(learner: str, dof: int, runs: int, seed: int = 0) -> tuple:
     """Task, learner and generator as ``train.py --task arm --dof {dof} --learner {learner}``."""
     job = build(TrainConfig(task="arm", learner=learner, runs=runs, seed=seed, dof=dof))
     return job.task, job.learner, job.generator
-
-
-def median_ms(fn: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
 
 
 def learning(dof: int, runs: int, updates: int) -> None:
