@@ -65,6 +65,7 @@ def test_resume_needs_a_sweep_and_ray_options_need_ray(ray_session, tmp_path):
         run_trials(GRID, scheduler="asha")
     with pytest.raises(ValueError, match="unknown scheduler"):
         run_trials(GRID, ray=True, scheduler="hyperband")
+    assert run_trials([], ray=True, storage=tmp_path) == []  # e.g. a refinement with no new point
 
 
 def test_a_tiny_protocol_grid_selects_the_same_setting_on_both_paths(ray_session, tmp_path):

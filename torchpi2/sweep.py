@@ -123,6 +123,8 @@ def run_trials(
         if address is not None or scheduler != "none" or resume:
             raise ValueError("address, scheduler and resume need ray=True (--ray)")
         return [run_trial(config) for config in configs]
+    if not configs:  # nothing to run (Ray Tune refuses an empty grid)
+        return []
     return _run_on_ray(list(configs), address, scheduler, Path(storage), name, resume)
 
 
