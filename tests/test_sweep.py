@@ -11,6 +11,8 @@ from torchpi2.sweep import run_trials
 GRID = [
     TrainConfig(task="viapoint", noise_std=5.0, runs=2, updates=6, progress=False),
     TrainConfig(task="viapoint", noise_std=40.0, runs=2, updates=6, progress=False),
+    # A trial that cannot start (eNAC needs 11 roll-outs per update) is a result too.
+    TrainConfig(task="viapoint", learner="enac", rollouts=5, runs=2, updates=6),
     # A learning rate this large overflows the cost within a few updates: a diverged trial.
     TrainConfig(
         task="viapoint", learner="reinforce", noise_std=1.0, learning_rate=1e15, runs=2, updates=6
@@ -24,6 +26,8 @@ def table(results) -> list[str]:
     workers run torch on one thread."""
     return [
         f"{r.status} | {r.total_rollouts[-1]} | {r.costs[-1].mean():.4g} ± {r.costs[-1].std():.2g}"
+        if len(r.costs)
+        else f"{r.status} | —"
         for r in results
     ]
 
@@ -48,8 +52,9 @@ def test_ray_and_local_sweeps_agree(ray_session, tmp_path):
     remote = run_trials(GRID, ray=True, storage=tmp_path, name="grid")
     assert table(remote) == table(local)
     assert best(remote) == best(local) == 1  # the larger noise std is faster on 6 updates
-    assert [r.ok for r in local] == [True, True, False]
-    assert local[2].status.startswith("diverged: update")
+    assert [r.ok for r in local] == [True, True, False, False]
+    assert local[2].status.startswith("diverged: learner 'enac': enac needs at least 11")
+    assert local[3].status.startswith("diverged: update")
     for a, b in zip(local[:2], remote[:2], strict=True):
         np.testing.assert_allclose(b.costs, a.costs, rtol=1e-12)
         np.testing.assert_allclose(b.theta, a.theta, rtol=1e-12)

@@ -210,10 +210,13 @@ def _from_ray(config: TrainConfig, result: Any) -> TrialResult:
     frame = result.metrics_dataframe
     if result.error is not None or frame is None:
         return TrialResult(config, np.zeros(0), np.zeros((0, config.runs)), 0.0, "diverged: error")
-    status_rows = frame["update"] < 0
-    frame_ok = frame[~status_rows]
-    costs = frame_ok[[f"cost_run_{r}" for r in range(config.runs)]].to_numpy()
-    rollouts = frame_ok["total_rollouts"].to_numpy().astype(int)
+    frame_ok = frame[frame["update"] >= 0]
+    columns = [f"cost_run_{r}" for r in range(config.runs)]
+    if len(frame_ok) and all(c in frame_ok for c in columns):
+        costs = frame_ok[columns].to_numpy()
+        rollouts = frame_ok["total_rollouts"].to_numpy().astype(int)
+    else:  # the trial could not start (its only report is how it ended)
+        costs, rollouts = np.zeros((0, config.runs)), np.zeros(0, dtype=int)
     seconds = float(frame_ok["time_this_iter_s"].sum()) if "time_this_iter_s" in frame else 0.0
     final = result.metrics if result.metrics.get("update") == -1 else None
     if final is None:  # a scheduler ended it before its last report
