@@ -35,6 +35,7 @@ import numpy as np
 
 from torchpi2.jobs import TrainConfig, fill_defaults
 from torchpi2.learners import LEARNERS, GradientLearner
+from torchpi2.report import rollouts_until
 from torchpi2.sweep import LOCAL, Engine
 from torchpi2.tasks import TASKS
 
@@ -166,9 +167,7 @@ class Outcome:
 
     def rollouts_to(self, factor: float) -> int | None:
         """Roll-outs until the mean cost is first ``factor``× below its start (``None``: never)."""
-        mean = self.costs.mean(1)
-        hit = np.nonzero(mean <= mean[0] / factor)[0]
-        return None if hit.size == 0 else int(self.rollouts[hit[0]])
+        return rollouts_until(self.costs, self.rollouts, factor)
 
     @property
     def final(self) -> float:

@@ -28,8 +28,8 @@ def curve(history: History) -> Curve:
     return np.asarray(history.total_rollouts), history.costs.cpu().numpy()
 
 
-def rollouts_to(costs: np.ndarray, rollouts: np.ndarray, factor: float) -> str:
-    """Roll-outs until the mean cost first falls ``factor``× below its start ("—" if never).
+def rollouts_until(costs: np.ndarray, rollouts: np.ndarray, factor: float) -> int | None:
+    """Roll-outs until the mean cost first falls ``factor``× below its start (``None``: never).
 
     Args:
         costs: ``[U + 1, R]`` noiseless costs, initial first.
@@ -38,7 +38,13 @@ def rollouts_to(costs: np.ndarray, rollouts: np.ndarray, factor: float) -> str:
     """
     mean = costs.mean(1)
     hit = np.nonzero(mean <= mean[0] / factor)[0]
-    return "—" if hit.size == 0 else str(int(rollouts[hit[0]]))
+    return None if hit.size == 0 else int(rollouts[hit[0]])
+
+
+def rollouts_to(costs: np.ndarray, rollouts: np.ndarray, factor: float) -> str:
+    """:func:`rollouts_until` as a table cell ("—" if never)."""
+    hit = rollouts_until(costs, rollouts, factor)
+    return "—" if hit is None else str(hit)
 
 
 def mean_std(values: Sequence[float] | np.ndarray, scale: float = 1.0, digits: int = 3) -> str:
