@@ -22,12 +22,11 @@ def remember(number: int, frame: object) -> None:
 
 
 if __name__ == "__main__":
-    previous = {s: signal.signal(s, remember) for s in (signal.SIGINT, signal.SIGTERM)}
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, remember)
     from torchpi2.cli import main
 
     if EARLY:
         print("interrupted before anything was learned", file=sys.stderr)
         sys.exit(143 if EARLY[-1] == signal.SIGTERM else 130)
-    for number, handler in previous.items():
-        signal.signal(number, handler)
-    sys.exit(main())
+    sys.exit(main(received=EARLY))  # its handlers take over from remember(), keeping EARLY

@@ -104,11 +104,12 @@ class Signals(Callback):
     ``except BaseException`` (some imports have one) nor cut an update in half; :meth:`check`,
     called after the job is built and before every update, raises it as ``KeyboardInterrupt``
     (:class:`Terminated` for SIGTERM), and the run writes its checkpoint and summary. A second
-    signal interrupts at once.
+    signal interrupts at once. ``received`` carries the signals remembered before (by
+    ``train.py`` while torch imported), so none is lost between two handlers.
     """
 
-    def __init__(self) -> None:
-        self.received: list[int] = []
+    def __init__(self, received: list[int] | None = None) -> None:
+        self.received: list[int] = [] if received is None else received
 
     def __enter__(self) -> Signals:
         self.previous = {s: signal.signal(s, self.handle) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -132,12 +133,13 @@ class Signals(Callback):
         self.check()
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, received: list[int] | None = None) -> int:
     """Run ``train.py``; returns the exit status (0, 1 on an error, 2 on a bad flag, 130 on
-    Ctrl-C, 143 on SIGTERM)."""
-    config = config_from_args(argv)
-    with Signals() as signals:
+    Ctrl-C, 143 on SIGTERM). ``received``: signals already remembered (see :class:`Signals`)."""
+    config = None
+    with Signals(received) as signals:
         try:
+            config = config_from_args(argv)
             from torchpi2.training import train
 
             signals.check()
@@ -147,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {err}", file=sys.stderr)
             return 1
         except KeyboardInterrupt as err:
-            saved = f"; checkpoint written to {config.save}" if config.save else ""
+            saved = f"; checkpoint written to {config.save}" if config and config.save else ""
             print(f"interrupted{saved}", file=sys.stderr)
             return 143 if isinstance(err, Terminated) else 130
     runs = len(result["costs_per_run"])
