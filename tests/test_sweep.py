@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import math
+import os
+
 import numpy as np
 import pytest
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
+from torchpi2 import sweep
 from torchpi2.jobs import TrainConfig
 from torchpi2.sweep import run_trials
 
@@ -58,6 +63,15 @@ def test_ray_and_local_sweeps_agree(ray_session, tmp_path):
     for a, b in zip(local[:2], remote[:2], strict=True):
         np.testing.assert_allclose(b.costs, a.costs, rtol=1e-12)
         np.testing.assert_allclose(b.theta, a.theta, rtol=1e-12)
+    # Ray's TensorBoard logs show each trial's curve, one point per update, finite values only.
+    trial_dirs = sorted(p.parent for p in (tmp_path / "grid").glob("*/params.json"))
+    curves = []
+    for trial_dir in trial_dirs:
+        events = EventAccumulator(str(trial_dir))
+        events.Reload()
+        if "ray/tune/log10_cost" in events.Tags()["scalars"]:
+            curves.append([e.step for e in events.Scalars("ray/tune/log10_cost")])
+    assert [0, 1, 2, 3, 4, 5, 6] in curves and len(curves) >= 2
     # A sweep's state stays in its folder: it can be restored and gives the same results.
     again = run_trials(GRID, ray=True, storage=tmp_path, name="grid", resume=True)
     assert table(again) == table(local)
@@ -86,3 +100,26 @@ def test_a_tiny_protocol_grid_selects_the_same_setting_on_both_paths(ray_session
     by_final, by_speed = protocol.select(local)
     assert (by_final.setting, by_speed.setting) == tuple(o.setting for o in protocol.select(remote))
     assert by_final.setting.noise_std == 30.0  # a tiny noise std cannot move θ in 6 updates
+
+
+def test_what_ray_sees_is_finite_and_asha_lets_the_longest_trial_finish():
+    assert sweep._log10(1e-3) == -3.0
+    for cost in (math.inf, math.nan, 0.0, 1e-320):
+        assert math.isfinite(sweep._log10(cost))
+    configs = [*GRID, TrainConfig(task="viapoint", updates=186, runs=2)]  # a setting reusing 7
+    assert sweep._scheduler("asha", configs)._max_t == 187  # not Ray's default of 100
+    assert sweep._scheduler("none", configs) is None
+
+
+def test_result_buffering_is_set_for_one_sweep_and_keeps_the_callers_choice(monkeypatch):
+    names = sweep._BUFFER_VARIABLES
+    for name in names:
+        monkeypatch.delenv(name, raising=False)
+    with sweep._result_buffer(10):
+        assert [os.environ[n] for n in names] == ["10", "10", "10"]
+    assert not any(n in os.environ for n in names)
+    monkeypatch.setenv("TUNE_RESULT_BUFFER_LENGTH", "1")
+    with sweep._result_buffer(10):
+        assert os.environ["TUNE_RESULT_BUFFER_LENGTH"] == "1"
+        assert "TUNE_RESULT_BUFFER_MIN_TIME_S" not in os.environ
+    assert os.environ["TUNE_RESULT_BUFFER_LENGTH"] == "1"

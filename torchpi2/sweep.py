@@ -14,6 +14,15 @@ same order, whichever engine ran them:
   without it Ray starts locally on every core of this machine. An interrupted sweep continues
   with ``resume=True`` (Ray Tune's restore) in the same ``storage``.
 
+A trial is short (a few hundred updates of well under a second in all), so what Ray costs per
+trial and per report decides whether a sweep on it pays off. Two settings cut that cost: a
+worker (a Ray actor, which imports torch and torchpi2 once) runs trial after trial
+(``reuse_actors``), and a worker sends its reports in bundles of up to :data:`RESULT_BUFFER`
+(:data:`SCHEDULER_BUFFER` under a scheduler) instead of one remote call each (Ray Tune's result
+buffering). Every report still reaches Ray's loggers and the scheduler, in order; a scheduler's
+decision takes effect at the end of a bundle, and the reports after it are dropped, so a stopped
+trial's curve ends where it was stopped.
+
 A trial whose update fails (a NaN cost, a diverging learning rate) or raises is recorded as
 diverged; it does not stop the sweep. Results of both engines go through the same reporting
 (:mod:`torchpi2.report`), so the tables are the same.
@@ -24,7 +33,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+import os
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,12 +43,18 @@ from typing import Any
 import numpy as np
 from torch import Tensor
 
-from torchpi2.jobs import TrainConfig, build
+from torchpi2.jobs import TrainConfig, TrainingError, build, fill_defaults
 from torchpi2.learners import Callback, History, Learner
 
 SCHEDULERS = ("none", "asha", "median")
 METRIC = "log10_cost"
 """What a scheduler compares: log10 of the mean noiseless cost (lower is better)."""
+LOG10_LIMIT = 308.0
+"""|log10| of the largest double: the finite :data:`METRIC` of a non-finite or zero cost."""
+RESULT_BUFFER = 100
+"""Reports a Ray worker bundles into one remote call (and the most seconds it waits to)."""
+SCHEDULER_BUFFER = 10
+"""The same under a scheduler: its grace period, so that it decides about as early as without."""
 
 
 @dataclass
@@ -141,10 +158,18 @@ def _tune_report(update: int, total_rollouts: int, cost: Tensor) -> None:
         "update": update,
         "total_rollouts": total_rollouts,
         "noiseless_cost": mean,
-        METRIC: math.log10(mean) if mean > 0 else -math.inf,
+        METRIC: _log10(mean),
     }
     values.update({f"cost_run_{r}": float(c) for r, c in enumerate(cost.tolist())})
     tune.report(values)
+
+
+def _log10(cost: float) -> float:
+    """log10 of a cost, kept finite (±:data:`LOG10_LIMIT`; NaN counts as the largest) so that
+    Ray's loggers and schedulers see a number."""
+    if math.isnan(cost) or cost == math.inf:
+        return LOG10_LIMIT
+    return min(max(math.log10(cost), -LOG10_LIMIT), LOG10_LIMIT) if cost > 0 else -LOG10_LIMIT
 
 
 def _trainable(space: dict[str, Any]) -> None:
@@ -152,7 +177,9 @@ def _trainable(space: dict[str, Any]) -> None:
     from ray import tune
 
     result = run_trial(TrainConfig(**space["config"]), _tune_report)
-    final = {"update": -1, "status": result.status, METRIC: math.inf}  # how it ended
+    # How it ended, with the last point's metric (the largest if it has none) for Ray's tables.
+    last = _log10(float(result.costs[-1].mean())) if len(result.costs) else LOG10_LIMIT
+    final = {"update": -1, "status": result.status, METRIC: last}
     if result.theta is not None:
         final["theta"] = result.theta.tolist()
     tune.report(final)
@@ -169,7 +196,9 @@ def _run_on_ray(
     try:
         import ray
         from ray import tune
-        from ray.tune.schedulers import ASHAScheduler, MedianStoppingRule
+        from ray.tune.logger import CSVLoggerCallback, JsonLoggerCallback
+
+        from torchpi2.ray_board import CurveBoard
     except ImportError as err:
         raise RuntimeError(
             "--ray needs Ray Tune: pip install 'torchpi2[sweep]' (or 'ray[tune]')"
@@ -184,23 +213,77 @@ def _run_on_ray(
             raise RuntimeError(f"no Ray Tune sweep to resume at {path}")
         tuner = tune.Tuner.restore(str(path), trainable, resume_errored=False)
     else:
-        stopper = {
-            "none": None,
-            "asha": ASHAScheduler(time_attr="update", grace_period=10, reduction_factor=3),
-            "median": MedianStoppingRule(time_attr="update", grace_period=10),
-        }[scheduler]
+        stopper = _scheduler(scheduler, configs)
         space = {"config": tune.grid_search([dataclasses.asdict(c) for c in configs])}
         tuner = tune.Tuner(
             trainable,
             param_space=space,
-            tune_config=tune.TuneConfig(metric=METRIC, mode="min", scheduler=stopper),
-            run_config=tune.RunConfig(name=name, storage_path=str(storage.resolve()), verbose=0),
+            tune_config=tune.TuneConfig(
+                metric=METRIC,
+                mode="min",
+                scheduler=stopper,
+                reuse_actors=True,
+            ),
+            run_config=tune.RunConfig(
+                name=name,
+                storage_path=str(storage.resolve()),
+                callbacks=[CSVLoggerCallback(), JsonLoggerCallback(), CurveBoard()],
+                verbose=0,
+            ),
         )
-    grid = tuner.fit()
+    with _result_buffer(RESULT_BUFFER if scheduler == "none" else SCHEDULER_BUFFER):
+        grid = tuner.fit()
     by_config = {}
     for result in grid:
         by_config[repr(TrainConfig(**result.config["config"]))] = result
     return [_from_ray(config, by_config.get(repr(config))) for config in configs]
+
+
+def _scheduler(name: str, configs: Sequence[TrainConfig]) -> Any:
+    """Ray Tune's scheduler of :data:`SCHEDULERS` ``name`` (``None`` for ``"none"``)."""
+    from ray.tune.schedulers import ASHAScheduler, MedianStoppingRule
+
+    if name == "none":
+        return None
+    if name == "median":
+        return MedianStoppingRule(time_attr="update", grace_period=10)
+    # ASHA stops every trial that reaches max_t (100 updates unless told), before its final
+    # report: one more than the longest trial's updates lets every trial end by itself.
+    longest = 1
+    for config in configs:
+        with suppress(TrainingError):  # a config that cannot run is recorded as diverged
+            longest = max(longest, fill_defaults(config).updates)
+    return ASHAScheduler(time_attr="update", max_t=longest + 1, grace_period=10, reduction_factor=3)
+
+
+_BUFFER_VARIABLES = (
+    "TUNE_RESULT_BUFFER_LENGTH",
+    "TUNE_RESULT_BUFFER_MIN_TIME_S",
+    "TUNE_RESULT_BUFFER_MAX_TIME_S",
+)
+
+
+@contextmanager
+def _result_buffer(size: int) -> Iterator[None]:
+    """Ray Tune's result buffering for one ``fit``: up to ``size`` reports per remote call,
+    waiting at most ``size`` seconds for them.
+
+    The buffer is Ray's environment variables, read when ``fit`` starts; those the caller set
+    are kept. Ray 2.61 passes the length and the time to ``Trainable.train_buffered`` in swapped
+    order, and takes the time from the *minimum* time on a small cluster, so all three get the
+    same number, which means the same either way round.
+    """
+    saved = {name: os.environ.get(name) for name in _BUFFER_VARIABLES}
+    if saved["TUNE_RESULT_BUFFER_LENGTH"] is None:
+        os.environ.update(dict.fromkeys(_BUFFER_VARIABLES, str(size)))
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 def _from_ray(config: TrainConfig, result: Any) -> TrialResult:
