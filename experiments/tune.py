@@ -79,21 +79,20 @@ def main() -> None:
     search_budget = budget if args.budget is None else Budget(args.budget, budget.per_update)
     command = shlex.join(["python", "experiments/tune.py", *sys.argv[1:]])
     start = time.perf_counter()
-    tried, chosen, fastest, curves = {}, {}, {}, {}
+    # Round by round, all learners at once: one batch of trials (one Ray experiment) per round.
+    tried = protocol.search_all(learners, args.task, search_budget, args.dof, engine=engine)
+    picks = {name: protocol.select(tried[name]) for name in learners}
     for name in learners:
-        t0 = time.perf_counter()
-        tried[name] = protocol.search(name, args.task, search_budget, args.dof, engine=engine)
-        by_final, by_speed = protocol.select(tried[name])
-        chosen[name] = protocol.robustness(
-            name, args.task, by_final.setting, budget, args.dof, engine=engine
-        )
-        fastest[name] = by_speed
-        curves[name] = chosen[name]
-        print(
-            f"{name}: {len(tried[name])} settings, chose {by_final.setting.describe()}, "
-            f"{time.perf_counter() - t0:.0f} s",
-            flush=True,
-        )
+        print(f"{name}: {len(tried[name])} settings, chose {picks[name][0].setting.describe()}")
+    print(f"search: {time.perf_counter() - start:.0f} s", flush=True)
+    chosen = protocol.robustness_all(
+        {name: picks[name][0].setting for name in learners},
+        args.task,
+        budget,
+        args.dof,
+        engine=engine,
+    )
+    fastest = {name: picks[name][1] for name in learners}
     elapsed = time.perf_counter() - start
 
     out = Path(args.out)
@@ -171,7 +170,7 @@ def main() -> None:
             (s, o.rollouts_to(100) if o.stable else None, o.final if o.stable else None)
             for s, o in pts
         ]
-        for name, pts in curves.items()
+        for name, pts in chosen.items()
     }
     title = f"Robustness on {label}: both criteria around the tuned setting"
     robustness_curves(points, budget.rollouts, title).savefig(

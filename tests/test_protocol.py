@@ -127,3 +127,26 @@ def test_pi2_default_viapoint_cuts_the_cost_100x_within_the_measured_budget():
         assert hit.rollouts_to(100) is not None and hit.rollouts_to(100) <= 700
         assert hit.final < 1.0
         assert history.total_rollouts[-1] <= protocol.budget_for("viapoint").rollouts
+
+
+def test_all_learners_round_by_round_try_what_each_would_alone(monkeypatch):
+    """search_all runs each round of every learner as one batch (one Ray experiment); the
+    settings, their order and their outcomes are those of one learner after the other."""
+    monkeypatch.setattr(protocol, "NOISES", (1e-3, 30.0))
+    monkeypatch.setattr(protocol, "GRADIENT_NOISES", (0.1, 1.0))
+    monkeypatch.setattr(protocol, "COARSE_RATES", (1e-2, 1.0))
+    monkeypatch.setattr(protocol, "REFINE_STEPS", (0.5, 1.0))
+    budget = Budget(45, 15)
+    learners = ["pi2", "enac"]
+    together = protocol.search_all(learners, "viapoint", budget, runs=2, max_extensions=1)
+    for name in learners:
+        alone = protocol.search(name, "viapoint", budget, runs=2, max_extensions=1)
+        assert [o.setting for o in together[name]] == [o.setting for o in alone]
+        assert [o.cells() for o in together[name]] == [o.cells() for o in alone]
+    chosen = {name: protocol.select(together[name])[0].setting for name in learners}
+    curves = protocol.robustness_all(chosen, "viapoint", budget, runs=2)
+    alone = protocol.robustness("enac", "viapoint", chosen["enac"], budget, runs=2)
+    assert [(s, o.cells()) for s, o in curves["enac"]] == [(s, o.cells()) for s, o in alone]
+    assert [
+        o.setting.noise_std / chosen["pi2"].noise_std for _, o in curves["pi2"]
+    ] == pytest.approx(protocol.SCALES)

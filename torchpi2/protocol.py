@@ -210,11 +210,27 @@ def evaluate_all(
     """Learn with each setting for the whole budget, ``runs`` runs as one batch per setting, as
     one batch of trials on ``engine`` (this process by default, or Ray Tune); a trial that fails
     or is stopped early is an unstable outcome."""
-    configs = [config(learner, task, s, budget, runs, seed, dof) for s in settings]
-    results = engine.run(configs, f"{learner}-{label}")
+    jobs = [(learner, s) for s in settings]
+    return evaluate_jobs(jobs, task, budget, runs, seed, dof, engine, f"{learner}-{label}")
+
+
+def evaluate_jobs(
+    jobs: Sequence[tuple[str, Setting]],
+    task: str,
+    budget: Budget,
+    runs: int,
+    seed: int,
+    dof: int | None = None,
+    engine: Engine = LOCAL,
+    label: str = "batch",
+) -> list[Outcome]:
+    """:func:`evaluate_all` of ``(learner, setting)`` pairs of several learners, one batch of
+    trials on ``engine`` (one Ray experiment, whose start-up is paid once)."""
+    configs = [config(learner, task, s, budget, runs, seed, dof) for learner, s in jobs]
+    results = engine.run(configs, label)
     return [
         Outcome(s, r.total_rollouts, r.costs, None if r.ok else r.status, r.wall_time_s)
-        for s, r in zip(settings, results, strict=True)
+        for (_, s), r in zip(jobs, results, strict=True)
     ]
 
 
@@ -293,30 +309,61 @@ def search(
     """Every setting the protocol tries for ``learner``: the grid, the gradient learners'
     refinement, then edge extensions of the winner (at most ``max_extensions`` rounds); each
     round is one batch of trials on ``engine``."""
-    results: dict[Setting, Outcome] = {}
+    return search_all([learner], task, budget, dof, runs, seed, max_extensions, engine)[learner]
 
-    def run(settings: list[Setting], label: str) -> None:
-        new = [s for s in dict.fromkeys(settings) if s not in results]
-        outcomes = evaluate_all(learner, task, new, budget, runs, seed, dof, engine, label)
-        results.update(zip(new, outcomes, strict=True))
 
-    run(grid(learner, budget.per_update), "grid")
-    run(refine(learner, select(list(results.values()))[0].setting), "refine")
-    for round_ in range(max_extensions):
-        best = select(list(results.values()))[0].setting
-        knobs = [main_parameter(learner)]
-        if knobs[0] == "learning_rate":
-            knobs.append("noise_std")
-        new = [
-            s
-            for name in knobs
-            for s in extend(best, name, [getattr(x, name) for x in results])
-            if s not in results
+def search_all(
+    learners: Sequence[str],
+    task: str,
+    budget: Budget,
+    dof: int | None = None,
+    runs: int = SEARCH_RUNS,
+    seed: int = SEARCH_SEED,
+    max_extensions: int = 3,
+    engine: Engine = LOCAL,
+) -> dict[str, list[Outcome]]:
+    """:func:`search` of every learner, round by round: each round (the grids, the refinements,
+    each extension) is one batch of trials of all learners on ``engine``. The trials are the
+    same as one learner after the other, so are the outcomes."""
+    results: dict[str, dict[Setting, Outcome]] = {name: {} for name in learners}
+    prefix = learners[0] if len(learners) == 1 else "all"
+
+    def run(new: dict[str, list[Setting]], label: str) -> None:
+        jobs = [
+            (name, s)
+            for name, settings in new.items()
+            for s in dict.fromkeys(settings)
+            if s not in results[name]
         ]
-        if not new:
+        outcomes = evaluate_jobs(jobs, task, budget, runs, seed, dof, engine, f"{prefix}-{label}")
+        for (name, s), outcome in zip(jobs, outcomes, strict=True):
+            results[name][s] = outcome
+
+    def best(name: str) -> Setting:
+        return select(list(results[name].values()))[0].setting
+
+    run({name: grid(name, budget.per_update) for name in learners}, "grid")
+    run({name: refine(name, best(name)) for name in learners}, "refine")
+    for round_ in range(max_extensions):
+        new = {name: _extensions(name, best(name), results[name]) for name in learners}
+        if not any(new.values()):
             break
         run(new, f"extend{round_}")
-    return list(results.values())
+    return {name: list(outcomes.values()) for name, outcomes in results.items()}
+
+
+def _extensions(learner: str, best: Setting, tried: dict[Setting, Outcome]) -> list[Setting]:
+    """The settings not yet in ``tried`` that extend the grid past the edges ``best`` is on:
+    its main knob's, and a gradient learner's noise std too."""
+    knobs = [main_parameter(learner)]
+    if knobs[0] == "learning_rate":
+        knobs.append("noise_std")
+    return [
+        s
+        for name in knobs
+        for s in extend(best, name, [getattr(x, name) for x in tried])
+        if s not in tried
+    ]
 
 
 def robustness(
@@ -331,10 +378,32 @@ def robustness(
 ) -> list[tuple[float, Outcome]]:
     """Both criteria with the main hyper-parameter scaled by :data:`SCALES` around ``setting``
     (the 1× point is the confirmation of the chosen setting), one batch of trials on ``engine``."""
-    name = main_parameter(learner)
-    settings = [replace(setting, **{name: getattr(setting, name) * scale}) for scale in SCALES]
-    outcomes = evaluate_all(learner, task, settings, budget, runs, seed, dof, engine, "robustness")
-    return list(zip(SCALES, outcomes, strict=True))
+    return robustness_all({learner: setting}, task, budget, dof, runs, seed, engine)[learner]
+
+
+def robustness_all(
+    settings: dict[str, Setting],
+    task: str,
+    budget: Budget,
+    dof: int | None = None,
+    runs: int = CONFIRM_RUNS,
+    seed: int = CONFIRM_SEED,
+    engine: Engine = LOCAL,
+) -> dict[str, list[tuple[float, Outcome]]]:
+    """:func:`robustness` of each learner's chosen setting (``{learner: setting}``), all of them
+    one batch of trials on ``engine``."""
+    jobs = [
+        (learner, replace(s, **{main_parameter(learner): getattr(s, main_parameter(learner)) * k}))
+        for learner, s in settings.items()
+        for k in SCALES
+    ]
+    prefix = next(iter(settings)) if len(settings) == 1 else "all"
+    outcomes = evaluate_jobs(jobs, task, budget, runs, seed, dof, engine, f"{prefix}-robustness")
+    n = len(SCALES)
+    return {
+        learner: list(zip(SCALES, outcomes[i * n : (i + 1) * n], strict=True))
+        for i, learner in enumerate(settings)
+    }
 
 
 def tuned_setting(learner: str, task: str, dof: int | None = None) -> Setting:
