@@ -12,12 +12,19 @@ for PI² and PoWER, learning rate for the gradient learners) is scaled 1/10 … 
     python experiments/tune.py --task viapoint                  # all exploring learners
     python experiments/tune.py --task reach
     python experiments/tune.py --task arm --dof 10 --budget 3000 # a smaller search budget
+    python experiments/tune.py --task arm --dof 2 10 50 --budget 3000 --narrow 50  # Section 5.3
+
+With several ``--dof``, PI² gets one setting for every d (:func:`protocol.select_across` over its
+finalists at each d) and the other learners one per d. ``--narrow D`` searches d = D only around
+the previous d's choice (no grid) and confirms it without the robustness curve, where the full
+grid does not fit the machine.
 
 Writes to ``experiments/results/``: ``protocol_{label}.md`` (chosen settings with both criteria,
 the robustness table, every setting tried), ``protocol_{label}.json`` (the chosen rows, in the
 format of ``torchpi2/defaults.py``), ``robustness_{label}.png`` and TensorBoard logs under
 ``results/tb/protocol_{label}/``; prints the wall time. ``{label}`` is the task, ``arm_{d}``
-for the arm.
+for the arm; with several ``--dof``, also ``protocol_{task}_across.md`` (the one-setting
+learners' candidates at every d).
 """
 
 from __future__ import annotations
@@ -56,53 +63,224 @@ def edge_note(learner: str, chosen: Setting, tried: list[Outcome]) -> str:
     return ", ".join(notes) or "inside"
 
 
+ACROSS_DOFS = ("pi2",)
+"""Learners that keep one setting for every d when several ``--dof`` are tuned (the paper's
+point for PI²); the others are tuned per d."""
+
+
+def tune_learner(name, args, dof, search_budget, budget, engine, around=None):
+    """One learner's search at ``dof`` (narrow if ``around``), then its finalists at the full
+    budget if the search budget is smaller: (settings tried, settings to select from)."""
+    tried = protocol.search(name, args.task, search_budget, dof, engine=engine, around=around)
+    if search_budget == budget:
+        return tried, tried
+    return tried, protocol.shortlist(name, args.task, tried, budget, dof, engine=engine)
+
+
+def across_dofs(name, args, dofs, finals, budget, engine) -> tuple[Setting, list[list[str]]]:
+    """One setting of ``name`` for every d: its finalists at every d (each candidate run where it
+    was not yet), then :func:`protocol.select_across`; with the table of the candidates."""
+    candidates = list(dict.fromkeys(o.setting for d in dofs for o in finals[d].get(name, [])))
+    for d in dofs:
+        have = {o.setting for o in finals[d].get(name, [])}
+        missing = [c for c in candidates if c not in have]
+        finals[d][name] = [
+            *finals[d].get(name, []),
+            *protocol.evaluate_all(
+                name,
+                args.task,
+                missing,
+                budget,
+                protocol.SEARCH_RUNS,
+                protocol.SEARCH_SEED,
+                d,
+                engine,
+                "across",
+            ),
+        ]
+    chosen = protocol.select_across({d: finals[d][name] for d in dofs})
+    best = {d: min(o.final for o in finals[d][name]) for d in dofs}
+    rows = []
+    for c in candidates:
+        outcome = {d: next(o for o in finals[d][name] if o.setting == c) for d in dofs}
+        gaps = [outcome[d].final / best[d] for d in dofs]
+        rows.append(
+            [
+                ("**" + c.describe() + "** (chosen)") if c == chosen else c.describe(),
+                *(" / ".join(outcome[d].cells()[1:]) for d in dofs),
+                " · ".join(f"{g:.2f}" for g in gaps),
+            ]
+        )
+    return chosen, rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", choices=sorted(TASKS), default="viapoint")
     exploring = sorted(name for name, cls in LEARNERS.items() if not cls.differentiates)
     parser.add_argument("--learners", nargs="+", choices=exploring, default=exploring)
-    parser.add_argument("--dof", type=int, help="DOFs of the task's robot (passed as dof=)")
     parser.add_argument(
-        "--budget", type=int, help="roll-outs per run of the search (default: the task's)"
+        "--dof",
+        type=int,
+        nargs="+",
+        help="DOFs of the task's robot (dof=); with several, PI² gets one setting for all",
+    )
+    parser.add_argument(
+        "--budget",
+        type=int,
+        help="roll-outs per run of the search (default: the task's); if smaller, each learner's "
+        f"{protocol.FINALISTS} best are run again with the full budget before the selection",
+    )
+    parser.add_argument(
+        "--narrow",
+        type=int,
+        nargs="+",
+        default=[],
+        metavar="DOF",
+        help="DOFs searched only around the previous --dof's choice (refinement and edge "
+        "extensions, no grid) and confirmed without the robustness curve, where the grid does "
+        "not fit",
     )
     parser.add_argument("--out", default="experiments/results")
     sweep.add_arguments(parser)
     args = parser.parse_args()
+    dofs = args.dof or [None]
     if args.dof is not None and "dof" not in accepted_options(TASKS[args.task]):
         parser.error(f"--dof: task {args.task!r} has no choice of DOFs")
+    if len(set(dofs)) != len(dofs):
+        parser.error("--dof: each d once")
+    if not set(args.narrow) <= set(dofs) or (args.narrow and dofs[0] in args.narrow):
+        parser.error(
+            "--narrow: DOFs among --dof, not the first (it is narrowed around the one before)"
+        )
     learners = [
         n for n in args.learners if TASKS[args.task].log_reward or not LEARNERS[n].uses_log_reward
     ]
-    label = args.task if args.dof is None else f"{args.task}_{args.dof}"
-    engine = sweep.engine_from_args(args, f"tune_{label}")
+    across = [n for n in learners if n in ACROSS_DOFS and len(dofs) > 1]
+    labels = {d: args.task if d is None else f"{args.task}_{d}" for d in dofs}
+    engine = sweep.engine_from_args(args, f"tune_{'_'.join(labels.values())}")
     budget = protocol.budget_for(args.task)
     search_budget = budget if args.budget is None else Budget(args.budget, budget.per_update)
     command = shlex.join(["python", "experiments/tune.py", *sys.argv[1:]])
     start = time.perf_counter()
-    tried, chosen, fastest, curves = {}, {}, {}, {}
-    for name in learners:
+    tried: dict = {d: {} for d in dofs}
+    finals: dict = {d: {} for d in dofs}
+    pick: dict = {d: {} for d in dofs}
+    for i, d in enumerate(dofs):
+        narrow = d in args.narrow
+        for name in learners:
+            if narrow and name in across:
+                continue  # its one setting is chosen from the DOFs searched in full
+            t0 = time.perf_counter()
+            around = pick[dofs[i - 1]].get(name) if narrow else None
+            if narrow and around is None:
+                around = protocol.select(finals[dofs[i - 1]][name])[0].setting
+            tried[d][name], finals[d][name] = tune_learner(
+                name, args, d, search_budget, budget, engine, around
+            )
+            if name not in across:
+                pick[d][name] = protocol.select(finals[d][name])[0].setting
+            print(
+                f"{labels[d]} {name}: {len(tried[d][name])} settings"
+                + ("" if name in across else f", chose {pick[d][name].describe()}")
+                + f", {time.perf_counter() - t0:.0f} s",
+                flush=True,
+            )
+    across_rows = {}
+    for name in across:
         t0 = time.perf_counter()
-        tried[name] = protocol.search(name, args.task, search_budget, args.dof, engine=engine)
-        by_final, by_speed = protocol.select(tried[name])
-        chosen[name] = protocol.robustness(
-            name, args.task, by_final.setting, budget, args.dof, engine=engine
-        )
-        fastest[name] = by_speed
-        curves[name] = chosen[name]
+        setting, across_rows[name] = across_dofs(name, args, dofs, finals, budget, engine)
+        for d in dofs:
+            pick[d][name] = setting
         print(
-            f"{name}: {len(tried[name])} settings, chose {by_final.setting.describe()}, "
+            f"{name}: one setting for every d, {setting.describe()}, "
             f"{time.perf_counter() - t0:.0f} s",
             flush=True,
         )
+    chosen: dict = {d: {} for d in dofs}
+    for d in dofs:
+        for name in learners:
+            scales = (1.0,) if d in args.narrow else protocol.SCALES
+            chosen[d][name] = protocol.robustness(
+                name, args.task, pick[d][name], budget, d, engine=engine, scales=scales
+            )
+        print(f"{labels[d]}: confirmed, {time.perf_counter() - start:.0f} s", flush=True)
     elapsed = time.perf_counter() - start
-
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rows, robust_rows, rows_json = [], [], {}
+    for d in dofs:
+        write_report(
+            out,
+            labels[d],
+            command,
+            elapsed,
+            budget,
+            search_budget,
+            learners,
+            tried[d],
+            finals[d],
+            chosen[d],
+            across,
+            d in args.narrow,
+        )
+    if across:
+        write_across(out, args.task, dofs, across_rows, command, elapsed, search_budget, budget)
+    print(f"wall time {elapsed:.0f} s")
+
+
+def write_across(out, task, dofs, rows, command, elapsed, search_budget, budget) -> None:
+    """``protocol_{task}_across.md``: the one-setting learners' candidates at every d."""
+    lines = [
+        f"# Comparison protocol on `{task}`: one setting for every d",
+        "",
+        f"`{command}` took {elapsed:.0f} s. Candidates: each learner's finalists at every d "
+        f"searched in full (search budget {search_budget.rollouts}, then {budget.rollouts} "
+        f"roll-outs per run); each candidate run with the full budget at every d "
+        f"({protocol.SEARCH_RUNS} runs from seed {protocol.SEARCH_SEED}). Rule: among the "
+        "candidates stable at every d, the lowest mean over d of log10(final / the best "
+        "candidate's final at that d).",
+        "",
+    ]
+    for name, table_rows in rows.items():
+        lines += [
+            f"## {name}",
+            "",
+            "Cells: roll-outs to 100× lower / final cost; last column: final ÷ the best at each d.",
+            "",
+            *markdown_table(
+                ["setting", *(f"{d} DOFs" for d in dofs), "÷ best at " + ", ".join(map(str, dofs))],
+                table_rows,
+            ),
+            "",
+        ]
+    (out / f"protocol_{task}_across.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+def write_report(
+    out,
+    label,
+    command,
+    elapsed,
+    budget,
+    search_budget,
+    learners,
+    tried,
+    finals,
+    chosen,
+    across,
+    narrow,
+) -> None:
+    """``protocol_{label}.md``/``.json``, the robustness figure and TensorBoard logs of one d."""
+    rows, robust_rows, rows_json, curves = [], [], {}, {}
     for name in learners:
         confirm = dict(chosen[name])[1.0]
-        speed_pick = fastest[name]
-        same = speed_pick.setting == confirm.setting
+        speed_pick = protocol.select(tried[name])[1] if name in tried else None
+        same = speed_pick is None or speed_pick.setting == confirm.setting
+        if name in across:
+            note = "one setting for every d"
+        else:
+            note = edge_note(name, confirm.setting, tried[name])
         rows.append(
             [
                 name,
@@ -112,21 +290,34 @@ def main() -> None:
                 if same
                 else f"**differs**: {speed_pick.setting.describe()} "
                 f"({' / '.join(speed_pick.cells())}, search runs)",
-                edge_note(name, confirm.setting, tried[name]),
+                note,
             ]
         )
         rows_json[name] = protocol.row(confirm.setting, budget)
-        robust_rows.append([name, *(" / ".join(o.cells()[1:]) for _, o in chosen[name])])
+        if len(chosen[name]) > 1:
+            robust_rows.append([name, *(" / ".join(o.cells()[1:]) for _, o in chosen[name])])
+            curves[name] = chosen[name]
+    narrowed = (
+        " Narrow search at this d: each learner started from its choice at the previous d "
+        "(refinement and edge extensions only), confirmed without the robustness curve."
+        if narrow
+        else ""
+    )
     lines = [
         f"# Comparison protocol on `{label}`",
         "",
         f"`{command}` took {elapsed:.0f} s. Budget {budget.rollouts} roll-outs per run, "
         f"{budget.per_update} per update"
-        + ("" if search_budget == budget else f" (search: {search_budget.rollouts})")
+        + (
+            ""
+            if search_budget == budget
+            else f" (search: {search_budget.rollouts}, then each learner's "
+            f"{protocol.FINALISTS} best with the full budget)"
+        )
         + f"; search {protocol.SEARCH_RUNS} runs from seed {protocol.SEARCH_SEED}, chosen "
         f"setting confirmed with {protocol.CONFIRM_RUNS} runs from seed {protocol.CONFIRM_SEED}. "
         "Rule: lowest mean final cost after the budget among stable settings; the fastest to "
-        "100× lower is shown beside it.",
+        "100× lower is shown beside it." + narrowed,
         "",
         "## Chosen settings (confirmation runs)",
         "",
@@ -143,16 +334,21 @@ def main() -> None:
             rows,
         ),
         "",
-        "## Robustness: main knob scaled (roll-outs to 100× / final cost)",
-        "",
-        "σ for PI² and PoWER, α for the gradient learners; 10 runs, seed 0.",
-        "",
-        *markdown_table(["learner", *(f"×{s:g}" for s in protocol.SCALES)], robust_rows),
-        "",
-        "## Every setting tried (search runs, best first)",
-        "",
     ]
+    if robust_rows:
+        lines += [
+            "## Robustness: main knob scaled (roll-outs to 100× / final cost)",
+            "",
+            "σ for PI² and PoWER, α for the gradient learners; 10 runs, seed 0.",
+            "",
+            *markdown_table(["learner", *(f"×{s:g}" for s in protocol.SCALES)], robust_rows),
+            "",
+        ]
+    summary = len(lines)
+    lines += ["## Every setting tried (search runs, best first)", ""]
     for name in learners:
+        if name not in tried:
+            continue
         ordered = sorted(tried[name], key=lambda o: o.final)
         lines += [
             f"### {name}",
@@ -163,30 +359,40 @@ def main() -> None:
             ),
             "",
         ]
+        if finals[name] is not tried[name]:
+            lines += [
+                f"Finalists with the full budget ({budget.rollouts} roll-outs):",
+                "",
+                *markdown_table(
+                    ["setting", "to 10×", "to 100×", "final cost", "time"],
+                    [
+                        [o.setting.describe(), *o.cells(), f"{o.seconds:.2f} s"]
+                        for o in sorted(finals[name], key=lambda o: o.final)
+                    ],
+                ),
+                "",
+            ]
     text = "\n".join(lines)
     (out / f"protocol_{label}.md").write_text(text)
     (out / f"protocol_{label}.json").write_text(json.dumps(rows_json, indent=1) + "\n")
-    points = {
-        name: [
-            (s, o.rollouts_to(100) if o.stable else None, o.final if o.stable else None)
-            for s, o in pts
-        ]
-        for name, pts in curves.items()
-    }
-    title = f"Robustness on {label}: both criteria around the tuned setting"
-    robustness_curves(points, budget.rollouts, title).savefig(
-        out / f"robustness_{label}.png", dpi=80
-    )
-    plt.close("all")
     board = TensorBoardLogger(out / "tb" / f"protocol_{label}")
-    board.log_figure("robustness", robustness_curves(points, budget.rollouts, title), 0)
-    board.log_text(
-        "protocol",
-        "\n".join(lines[: lines.index("## Every setting tried (search runs, best first)")]),
-    )
+    if curves:
+        points = {
+            name: [
+                (s, o.rollouts_to(100) if o.stable else None, o.final if o.stable else None)
+                for s, o in pts
+            ]
+            for name, pts in curves.items()
+        }
+        title = f"Robustness on {label}: both criteria around the tuned setting"
+        robustness_curves(points, budget.rollouts, title).savefig(
+            out / f"robustness_{label}.png", dpi=80
+        )
+        plt.close("all")
+        board.log_figure("robustness", robustness_curves(points, budget.rollouts, title), 0)
+    board.log_text("protocol", "\n".join(lines[:summary]))
     board.close()
-    print("\n".join(lines[: lines.index("## Every setting tried (search runs, best first)")]))
-    print(f"wall time {elapsed:.0f} s")
+    print("\n".join(lines[:summary]))
 
 
 if __name__ == "__main__":

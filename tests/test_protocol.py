@@ -63,6 +63,46 @@ def test_both_criteria_and_stability():
     assert not outcome([[100.0], [1.0]], failure="nan").stable
 
 
+def test_one_setting_across_cases_is_the_closest_to_each_best_on_geometric_average():
+    def at(noise, final):
+        costs = [[100.0], [final]] if np.isfinite(final) else [[100.0], [np.nan]]
+        return Outcome(Setting(noise), np.array([0, 10]), np.asarray(costs), None, 0.0)
+
+    # σ 10 is best at d = 2, σ 50 at d = 50; σ 20 is best at neither but closest to both:
+    # final ÷ best 1 · 1.5 for σ 10, 1.1 · 1.1 for σ 20, 4 · 1 for σ 50.
+    cases = {
+        2: [at(10.0, 1.0), at(20.0, 1.1), at(50.0, 4.0)],
+        50: [at(10.0, 3.0), at(20.0, 2.2), at(50.0, 2.0)],
+    }
+    assert protocol.select_across(cases) == Setting(20.0)
+    # Stable in every case comes first: σ 20 diverging at one d loses to the stable σ 10.
+    cases[50][1] = at(20.0, np.nan)
+    assert protocol.select_across(cases) == Setting(10.0)
+    # A setting not tried in every case is not a candidate.
+    assert protocol.select_across({2: [at(1.0, 0.1), *cases[2]], 50: cases[50]}) == Setting(10.0)
+    with pytest.raises(ValueError, match="no setting was tried in every case"):
+        protocol.select_across({2: [at(1.0, 0.1)], 50: [at(2.0, 0.1)]})
+
+
+def test_finalists_are_the_best_of_the_search_rerun_with_the_full_budget():
+    tried = protocol.evaluate_all(
+        "pi2", "viapoint", [Setting(n) for n in (1e-3, 30.0, 60.0)], Budget(60, 15), 2, 1000
+    )
+    finals = protocol.shortlist("pi2", "viapoint", tried, Budget(150, 15), finalists=2, runs=2)
+    ranked = sorted((o for o in tried if o.stable), key=lambda o: o.final)
+    assert [o.setting for o in finals] == [o.setting for o in ranked[:2]]
+    assert Setting(1e-3) not in [o.setting for o in finals]  # too little noise to move θ
+    assert all(o.rollouts[-1] == 150 and o.costs.shape == (11, 2) for o in finals)
+
+
+def test_a_narrow_search_starts_from_the_given_setting():
+    start = Setting(1.0, 0.01)
+    tried = protocol.search(
+        "reinforce", "viapoint", Budget(30, 15), runs=1, max_extensions=0, around=start
+    )
+    assert {o.setting for o in tried} == {start, *protocol.refine("reinforce", start)}
+
+
 def test_viapoint_protocol_on_a_tiny_grid_picks_the_known_winner(monkeypatch):
     """σ = 1e-3 cannot move θ by the hundreds the via-point needs within 10 updates; σ = 30 can,
     and annealing or reuse cannot make 1e-3 win. The protocol must pick σ = 30 by both criteria."""

@@ -22,6 +22,12 @@ same way:
   reported beside it, flagged when it is another one.
 - **Seeds**: the search runs 5 runs from seed 1000; the chosen setting is confirmed with 10 runs
   from seed 0 (the figures' seed), as the 1× point of its robustness curve (:func:`robustness`).
+- **A smaller search budget** (where the full one does not fit, the arm): every setting is tried
+  with the smaller budget, then each learner's :data:`FINALISTS` best are run again with the full
+  budget (:func:`shortlist`), and the selection rule picks among those.
+- **One setting across DOFs** (PI² on the d-DOF arm, the paper's point): :func:`select_across`
+  picks the setting whose final costs are closest, on geometric average over d, to the best of
+  the candidates at each d.
 """
 
 from __future__ import annotations
@@ -53,6 +59,8 @@ SCALES = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
 """Robustness curve: the main hyper-parameter scaled 1/10 … 10× around its tuned value."""
 SEARCH_RUNS, SEARCH_SEED = 5, 1000
 CONFIRM_RUNS, CONFIRM_SEED = 10, 0
+FINALISTS = 5
+"""Settings per learner re-run with the full budget after a search with a smaller one."""
 
 
 @dataclass(frozen=True)
@@ -289,10 +297,15 @@ def search(
     seed: int = SEARCH_SEED,
     max_extensions: int = 3,
     engine: Engine = LOCAL,
+    around: Setting | None = None,
 ) -> list[Outcome]:
     """Every setting the protocol tries for ``learner``: the grid, the gradient learners'
     refinement, then edge extensions of the winner (at most ``max_extensions`` rounds); each
-    round is one batch of trials on ``engine``."""
+    round is one batch of trials on ``engine``.
+
+    ``around``: skip the grid and start from this setting (e.g. the choice at fewer DOFs), its
+    refinement and edge extensions only: a narrower search, for where the grid does not fit.
+    """
     results: dict[Setting, Outcome] = {}
 
     def run(settings: list[Setting], label: str) -> None:
@@ -300,7 +313,10 @@ def search(
         outcomes = evaluate_all(learner, task, new, budget, runs, seed, dof, engine, label)
         results.update(zip(new, outcomes, strict=True))
 
-    run(grid(learner, budget.per_update), "grid")
+    if around is None:
+        run(grid(learner, budget.per_update), "grid")
+    else:
+        run([around], "start")
     run(refine(learner, select(list(results.values()))[0].setting), "refine")
     for round_ in range(max_extensions):
         best = select(list(results.values()))[0].setting
@@ -319,6 +335,48 @@ def search(
     return list(results.values())
 
 
+def shortlist(
+    learner: str,
+    task: str,
+    tried: Sequence[Outcome],
+    budget: Budget,
+    dof: int | None = None,
+    finalists: int = FINALISTS,
+    runs: int = SEARCH_RUNS,
+    seed: int = SEARCH_SEED,
+    engine: Engine = LOCAL,
+) -> list[Outcome]:
+    """The ``finalists`` best of ``tried`` (lowest mean final cost among stable settings, from a
+    search with a smaller budget) run again with the full ``budget``, the search's runs and seed;
+    the selection rule then picks among these."""
+    stable = sorted((o for o in tried if o.stable), key=lambda o: o.final)
+    best = [o.setting for o in stable[:finalists]] or [min(tried, key=Outcome.speed).setting]
+    return evaluate_all(learner, task, best, budget, runs, seed, dof, engine, "finalists")
+
+
+def select_across(outcomes: dict[Any, Sequence[Outcome]]) -> Setting:
+    """One setting for every case (e.g. every d of the arm), among the settings tried in every
+    case: the one stable in the most cases, then with the lowest sum over cases of
+    log10(final / the best final of that case), i.e. the closest on geometric average to each
+    case's best.
+
+    Raises:
+        ValueError: no setting was tried in every case.
+    """
+    finals = [{o.setting: o.final for o in tried} for tried in outcomes.values()]
+    common = [s for s in finals[0] if all(s in f for f in finals)]
+    if not common:
+        raise ValueError("no setting was tried in every case")
+    best = [min(f[s] for s in common) for f in finals]
+
+    def rank(setting: Setting) -> tuple[int, float]:
+        cases = [(f[setting], b) for f, b in zip(finals, best, strict=True)]
+        unstable = sum(not math.isfinite(x) for x, _ in cases)
+        return unstable, sum(math.log10(x / b) for x, b in cases if math.isfinite(x))
+
+    return min(common, key=rank)
+
+
 def robustness(
     learner: str,
     task: str,
@@ -328,13 +386,14 @@ def robustness(
     runs: int = CONFIRM_RUNS,
     seed: int = CONFIRM_SEED,
     engine: Engine = LOCAL,
+    scales: Sequence[float] = SCALES,
 ) -> list[tuple[float, Outcome]]:
-    """Both criteria with the main hyper-parameter scaled by :data:`SCALES` around ``setting``
+    """Both criteria with the main hyper-parameter scaled by ``scales`` around ``setting``
     (the 1× point is the confirmation of the chosen setting), one batch of trials on ``engine``."""
     name = main_parameter(learner)
-    settings = [replace(setting, **{name: getattr(setting, name) * scale}) for scale in SCALES]
+    settings = [replace(setting, **{name: getattr(setting, name) * scale}) for scale in scales]
     outcomes = evaluate_all(learner, task, settings, budget, runs, seed, dof, engine, "robustness")
-    return list(zip(SCALES, outcomes, strict=True))
+    return list(zip(scales, outcomes, strict=True))
 
 
 def tuned_setting(learner: str, task: str, dof: int | None = None) -> Setting:
