@@ -1,20 +1,20 @@
-"""The learners that adapt their own exploration (PI²-CMA, PI^BB, CMA-ES) beside PI².
+"""The learners that adapt their own exploration (PI²-CMA, PI^BB, CMA-ES) against their goals.
 
     python experiments/adaptive.py                           # via-point, reach, arm 2/10/50
     python experiments/adaptive.py --tasks viapoint reach arm:2 arm:10
-    python experiments/adaptive.py --tasks arm:50 --runs 10
     python experiments/adaptive.py --tasks dog                  # Section 5.4, 100 trials
 
-Every learner runs 10 seeded runs at once (one batch) for 1000 updates × 15 roll-outs, the budget
-of Figures 1c and 2 and of the Section 5.3 table, with its defaults: PI² its tuned or task noise,
-the adaptive learners their one initial std (``torchpi2.learners.covariance.INITIAL_STD``) on
-every task. Writes ``adaptive_{task}.png`` / ``_log.png`` (learning curves) and
-``adaptive_{task}.md`` (roll-outs to 10× and 100× below the start, final cost mean ± std, time of
-the batch) to ``experiments/results/``, and prints the goals of the comparison: roll-outs to
-100× at most the fastest tuned gradient learner's, final cost at most PI²'s best (both from the
-README's tables, :data:`REFERENCE`). ``dog`` instead learns the robot-dog jump (Section 5.4) with
-PI², PI²-CMA and PI^BB through ``experiments/dog_jump.py`` (10 runs × 100 trials, the task's
-roll-outs and reuse) and reports the jump distance after 100 trials (``adaptive_dog.md``).
+Every learner runs its tuned setting under the comparison protocol's budget (``protocol.py``:
+via-point 1500, reach 3000, arm 15 000 roll-outs per run, 15 per update), 10 seeded runs as one
+batch, through the same runs as ``compare.py`` (Figures 1c, 2) and ``arm_table.py`` (Section
+5.3): the gradient learners and PI² with their protocol rows, the adaptive learners with their
+one initial std (``torchpi2.learners.covariance.INITIAL_STD``) on every task. The goals: roll-outs
+to 100× below the start at most the fastest gradient learner's (REINFORCE, GPOMDP, eNAC), and a
+final cost at most PI²'s, both from the same script's runs. Writes ``adaptive_{task}.md`` and
+``adaptive_{task}.png`` / ``_log.png`` to ``experiments/results/``. ``dog`` instead learns the
+robot-dog jump (Section 5.4) with PI², PI²-CMA and PI^BB through ``experiments/dog_jump.py``
+(10 runs × 100 trials, the task's roll-outs and reuse) and reports the jump distance after 100
+trials (``adaptive_dog.md``).
 """
 
 from __future__ import annotations
@@ -28,28 +28,25 @@ from compare import run as run_1dof
 from dog_jump import learn as learn_dog
 from dog_jump import outcome
 
+from torchpi2 import protocol, sweep
+from torchpi2.learners import LEARNERS, GradientLearner
 from torchpi2.report import markdown_table, mean_std, rollouts_to, save_curves
 
-LEARNERS = ("pi2", "pi2cma", "pibb", "cmaes")
+ADAPTIVE = ("pi2cma", "pibb", "cmaes")
+GRADIENT = tuple(n for n, c in LEARNERS.items() if issubclass(c, GradientLearner))
 TASKS = ("viapoint", "reach", "arm:2", "arm:10", "arm:50", "dog")
 DOG_LEARNERS = ("pi2", "pi2cma", "pibb")  # cmaes: no roll-out reuse, so not 100 trials
-REFERENCE = {
-    # task: (fastest tuned gradient learner to 100× lower [roll-outs] and which, PI²'s best
-    # final cost after 15 000 roll-outs); README Figure 1c, Figure 2, experiments/results/
-    # arm_table.md. On reach no gradient learner gets 100× lower (PI²: 495 roll-outs).
-    "viapoint": (30, "enac", 35.63),
-    "reach": (None, "none", 3.995e4),
-    "arm:2": (210, "reinforce/gpomdp", 9961),
-    "arm:10": (315, "reinforce/gpomdp", 2515),
-    "arm:50": (300, "gpomdp", 1014),
-}
 
 
-def learn(name: str, task: str, runs: int, updates: int, seed: int) -> dict:
-    """One batch of ``runs`` runs of ``name`` on ``task`` (``arm:{d}`` for the d-DOF arm)."""
+def learn(task: str, runs: int, seed: int, engine: sweep.Engine) -> dict[str, dict]:
+    """PI², the gradient learners and the adaptive ones on ``task`` (``arm:{d}`` for the d-DOF
+    arm), each one trial of ``runs`` runs under the protocol's budget."""
     if task.startswith("arm:"):
-        return run_arm(name, int(task.split(":")[1]), runs, updates, seed)
-    return run_1dof(name, Figure(task, 15, (name,), updates, ""), runs, seed)
+        names = ["pi2", *GRADIENT, *ADAPTIVE]
+        budget = protocol.budget_for("arm").rollouts
+        return run_arm(names, int(task.split(":")[1]), runs, budget, seed, engine)
+    names = ["pi2", *GRADIENT, *ADAPTIVE]
+    return run_1dof(Figure(task, 15, tuple(names), ""), runs, seed, engine)
 
 
 def dog_table(runs: int, seed: int) -> str:
@@ -99,12 +96,12 @@ def dog_table(runs: int, seed: int) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS))
-    parser.add_argument("--learners", nargs="+", default=list(LEARNERS))
     parser.add_argument("--runs", type=int, default=10)
-    parser.add_argument("--updates", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="experiments/results")
+    sweep.add_arguments(parser)
     args = parser.parse_args()
+    engine = sweep.engine_from_args(args, "adaptive")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     runs_flag = "" if args.runs == 10 else f" --runs {args.runs}"
@@ -114,54 +111,65 @@ def main() -> None:
             (out / "adaptive_dog.md").write_text(text)
             print(text, flush=True)
             continue
-        results = {n: learn(n, task, args.runs, args.updates, args.seed) for n in args.learners}
-        fastest, which, best = REFERENCE[task]
+        results = learn(task, args.runs, args.seed, engine)
+        hits = {}
+        for name, r in results.items():
+            rollouts, costs = r["curve"]
+            hit = rollouts_to(costs, rollouts, 100)
+            hits[name] = None if hit == "—" else int(hit)
+        gradient_hits = [(hits[n], n) for n in GRADIENT if n in hits and hits[n] is not None]
+        fastest, which = min(gradient_hits) if gradient_hits else (None, "none reaches it")
+        pi2_final = float(results["pi2"]["curve"][1][-1].mean())
         title = f"{task}: {args.runs} runs, 15 roll-outs per update"
         stem = f"adaptive_{task.replace(':', '_')}"
-        save_curves({n: r["curve"] for n, r in results.items()}, out / stem, title)
+        shown = {n: r for n, r in results.items() if n == "pi2" or n in ADAPTIVE}
+        save_curves({n: r["curve"] for n, r in shown.items()}, out / stem, title)
         rows = []
         for name, r in results.items():
             rollouts, costs = r["curve"]
-            to_100 = rollouts_to(costs, rollouts, 100)
             final = float(costs[-1].mean())
-            if fastest is None:
-                fast = "— (none reaches it)" if to_100 == "—" else "met (none reaches it)"
+            if name in ADAPTIVE:
+                if fastest is None:
+                    fast = "met (no gradient learner reaches it)" if hits[name] else "not met"
+                else:
+                    fast = "met" if hits[name] is not None and hits[name] <= fastest else "not met"
+                cheap = "met" if final <= pi2_final else "not met"
             else:
-                fast = "met" if to_100 != "—" and int(to_100) <= fastest else "not met"
+                fast = cheap = ""
             rows.append(
                 (
                     name,
-                    f"{r['config'].noise_std:g}",
+                    r["setting"].describe(),
                     rollouts_to(costs, rollouts, 10),
-                    to_100,
-                    f"{costs[0].mean():.4g}",
+                    rollouts_to(costs, rollouts, 100),
                     f"{final:.4g} ± {costs[-1].std():.2g}",
                     fast,
-                    "met" if final <= best else "not met",
+                    cheap,
                     f"{r['seconds']:.1f} s",
                 )
             )
-        header = (
-            "learner",
-            "initial std",
-            "roll-outs to 10× lower",
-            "to 100× lower",
-            "initial cost",
-            "final cost (mean ± std)",
-            "100× goal",
-            "final-cost goal",
-            "time",
-        )
+        budget = protocol.budget_for(task.split(":")[0])
         lines = [
             f"### {task}",
             "",
-            f"{args.runs} runs per learner, {args.updates} updates × 15 roll-outs, seed "
-            f"{args.seed}; `python experiments/adaptive.py --tasks {task}{runs_flag}`. Goals: 100× "
-            "lower "
-            f"within {fastest or '—'} roll-outs (fastest tuned gradient learner: {which}), "
-            f"final cost ≤ {best:.4g} (PI²'s best).",
+            f"{args.runs} runs per learner, {budget.rollouts} roll-outs per run (15 per update), "
+            f"seed {args.seed}; `python experiments/adaptive.py --tasks {task}{runs_flag}`. "
+            f"Goals: 100× lower within {fastest or '—'} roll-outs (the fastest gradient learner: "
+            f"{which}), final cost ≤ {pi2_final:.4g} (PI²'s).",
             "",
-            *markdown_table(header, rows),
+            *markdown_table(
+                (
+                    "learner",
+                    "setting",
+                    "roll-outs to 10× lower",
+                    "to 100× lower",
+                    "final cost (mean ± std)",
+                    "100× goal",
+                    "final-cost goal",
+                    "time",
+                ),
+                rows,
+            ),
         ]
         text = "\n".join(lines) + "\n"
         (out / f"{stem}.md").write_text(text)

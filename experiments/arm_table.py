@@ -3,13 +3,14 @@
     python experiments/arm_table.py                   # d = 2, 10, 50; 10 runs × 1000 updates
     python experiments/arm_table.py --dofs 2 10 --budget 4500
 
-PI², REINFORCE, GPOMDP (the paper's "PG") and eNAC ("NAC") learn the planar d-DOF arm of
+PI², REINFORCE, GPOMDP (the paper's "PG") and eNAC ("NAC"), and beside them the learners that adapt
+their own exploration (PI²-CMA, PI^BB, CMA-ES, not in the paper), learn the planar d-DOF arm of
 ``torchpi2.tasks.Arm`` (eq. 39) with 15 roll-outs per update under the comparison protocol of
 ``torchpi2/protocol.py`` (the same roll-out budget for every learner, 15 000 per run by default),
 each learner as one batch of ``--runs`` seeded runs. PI² has the same settings for every d (the
 task's noise, no learning rate); the gradient learners use their per-d rows of
-``torchpi2/defaults.py`` (``experiments/tune.py --task arm --dof d``), as the paper re-tuned
-their learning rates for every example.
+``torchpi2/defaults.py`` (``experiments/tune.py --task arm --dof d``), as the paper re-tuned their
+learning rates for every example.
 
 Writes to ``experiments/results/``:
 
@@ -40,8 +41,16 @@ from torchpi2.plots import arm_paths, stroboscopic_arm
 from torchpi2.report import log_curves, rollouts_to, save_curves, significant
 from torchpi2.tasks import THETA_SCALE
 
-LEARNERS = ("pi2", "reinforce", "gpomdp", "enac")
-LABELS = {"pi2": "PI²", "reinforce": "REINFORCE", "gpomdp": "PG (GPOMDP)", "enac": "NAC (eNAC)"}
+LEARNERS = ("pi2", "reinforce", "gpomdp", "enac", "pi2cma", "pibb", "cmaes")
+LABELS = {
+    "pi2": "PI²",
+    "reinforce": "REINFORCE",
+    "gpomdp": "PG (GPOMDP)",
+    "enac": "NAC (eNAC)",
+    "pi2cma": "PI²-CMA",
+    "pibb": "PI^BB",
+    "cmaes": "CMA-ES",
+}
 DOFS = (2, 10, 50)
 PAPER = {  # Section 5.3: final cost mean ± std, for 2, 10 and 50 DOFs
     "pi2": ((98000, 5000), (15700, 1300), (2800, 150)),
@@ -164,7 +173,7 @@ def table(all_results: dict[int, dict], args) -> str:
     for n in learners:
         cells = []
         for d in dofs:
-            paper = PAPER[n][paper_col[d]] if d in paper_col else None
+            paper = PAPER[n][paper_col[d]] if d in paper_col and n in PAPER else None
             cells += [significant(*final[n, d]), significant(*paper) if paper else "—"]
         lines.append(f"| {LABELS[n]} | " + " | ".join(cells) + " |")
     lines += [
@@ -180,8 +189,9 @@ def table(all_results: dict[int, dict], args) -> str:
         cells = []
         for d in dofs:
             ours = final[n, d][0] / final["pi2", d][0]
-            paper = PAPER[n][paper_col[d]][0] / PAPER["pi2"][paper_col[d]][0]
-            cells += [f"{ours:.2f}", f"{paper:.2f}" if d in paper_col else "—"]
+            known = d in paper_col and n in PAPER
+            paper = PAPER[n][paper_col[d]][0] / PAPER["pi2"][paper_col[d]][0] if known else None
+            cells += [f"{ours:.2f}", "—" if paper is None else f"{paper:.2f}"]
         lines.append(f"| {LABELS[n]} | " + " | ".join(cells) + " |")
     lines += [
         "",
@@ -195,8 +205,9 @@ def table(all_results: dict[int, dict], args) -> str:
         cells = []
         for d in dofs:
             ours = final[n, d][0] / final[n, base][0]
-            paper = PAPER[n][paper_col[d]][0] / PAPER[n][paper_col[base]][0]
-            cells += [f"{ours:.3g}", f"{paper:.3g}"]
+            known = n in PAPER and d in paper_col and base in paper_col
+            paper = PAPER[n][paper_col[d]][0] / PAPER[n][paper_col[base]][0] if known else None
+            cells += [f"{ours:.3g}", "—" if paper is None else f"{paper:.3g}"]
         lines.append(f"| {LABELS[n]} | " + " | ".join(cells) + " |")
     lines += [
         "",

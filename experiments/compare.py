@@ -1,20 +1,21 @@
 """Reproduce the learner comparisons of Figures 1 and 2 (Sections 5.1, 5.2).
 
-    python experiments/compare.py --figure 1c     # reach, 15 roll-outs per update, 4 learners
+    python experiments/compare.py --figure 1c     # reach, 15 roll-outs per update
     python experiments/compare.py --figure 1d     # reach, 2 roll-outs per update (no eNAC)
-    python experiments/compare.py --figure 2      # via-point, 15 roll-outs, all five learners
+    python experiments/compare.py --figure 2      # via-point, 15 roll-outs, with PoWER
     python experiments/compare.py --figure all
 
 Each learner runs 10 seeded runs at once (one batch) with the tuned settings of
 ``torchpi2/defaults.py`` (chosen by ``experiments/tune.py``) under the comparison protocol of
 ``torchpi2/protocol.py``: every learner gets the same roll-out budget (the task's), so a learner
-that reuses roll-outs gets more updates. Figure 1d has 2 roll-outs per update and the settings of
-1c without reuse (they were tuned at K = 15). Writes to ``experiments/results/``:
-``figure_{id}.png`` (mean ± 1 std noiseless cost against roll-outs, log x-axis, as the paper),
-``figure_{id}_log.png`` (the same on a log cost axis, geometric statistics),
+that reuses roll-outs gets more updates. Figures 1c and 2 also show the learners that adapt their
+own exploration (PI²-CMA, PI^BB, CMA-ES, their one setting). Figure 1d has 2 roll-outs per update
+and the settings of 1c without reuse (they were tuned at K = 15). Writes to
+``experiments/results/``: ``figure_{id}.png`` (mean ± 1 std noiseless cost against roll-outs, log
+x-axis, as the paper), ``figure_{id}_log.png`` (the same on a log cost axis, geometric statistics),
 ``figure_{id}_trajectories.png`` (initial movement and each learner's final one, run 0),
-``figure_{id}.md`` (roll-outs to get 10× and 100× below the initial cost, final cost mean ± std)
-and TensorBoard logs under ``results/tb/figure_{id}/``.
+``figure_{id}.md`` (roll-outs to get 10× and 100× below the initial cost, final cost mean ± std) and
+TensorBoard logs under ``results/tb/figure_{id}/``.
 """
 
 from __future__ import annotations
@@ -31,6 +32,10 @@ from torchpi2.jobs import build
 from torchpi2.logging import TensorBoardLogger
 from torchpi2.report import log_curves, markdown_table, save_curves
 
+ADAPTIVE = ("pi2cma", "pibb", "cmaes")
+"""The learners that adapt their own exploration, with their one setting (not in the paper; on
+Figure 1d's 2 roll-outs per update they cannot estimate a covariance)."""
+
 
 @dataclass(frozen=True)
 class Figure:
@@ -44,7 +49,7 @@ FIGURES = {
     "1c": Figure(
         "reach",
         15,
-        ("pi2", "reinforce", "gpomdp", "enac"),
+        ("pi2", "reinforce", "gpomdp", "enac", *ADAPTIVE),
         "PI² outperforms the gradient algorithms by an order of magnitude.",
     ),
     "1d": Figure(
@@ -57,7 +62,7 @@ FIGURES = {
     "2": Figure(
         "viapoint",
         15,
-        ("pi2", "reinforce", "gpomdp", "enac", "power"),
+        ("pi2", "reinforce", "gpomdp", "enac", "power", *ADAPTIVE),
         "PI² outperforms the gradient algorithms by roughly an order of magnitude; PoWER and PI² "
         "have the same performance.",
     ),
@@ -90,6 +95,7 @@ def run(figure: Figure, runs: int, seed: int, engine: sweep.Engine) -> dict[str,
         )
         theta = torch.as_tensor(trial.theta, dtype=task.dmp.dtype)
         results[name] = {
+            "setting": setting,
             "outcome": outcome,
             "curve": (trial.total_rollouts, trial.costs),
             "final": task.rollout(theta[0][None]),
