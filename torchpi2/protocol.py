@@ -22,6 +22,12 @@ same way:
   reported beside it, flagged when it is another one.
 - **Seeds**: the search runs 5 runs from seed 1000; the chosen setting is confirmed with 10 runs
   from seed 0 (the figures' seed), as the 1× point of its robustness curve (:func:`robustness`).
+- **A smaller search budget** (where the full one does not fit, the arm): every setting is tried
+  with the smaller budget, then each learner's :data:`FINALISTS` best are run again with the full
+  budget (:func:`shortlist`), and the selection rule picks among those.
+- **One setting across DOFs** (PI² on the d-DOF arm, the paper's point): :func:`select_across`
+  picks the setting whose final costs are closest, on geometric average over d, to the best of
+  the candidates at each d.
 """
 
 from __future__ import annotations
@@ -53,6 +59,8 @@ SCALES = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
 """Robustness curve: the main hyper-parameter scaled 1/10 … 10× around its tuned value."""
 SEARCH_RUNS, SEARCH_SEED = 5, 1000
 CONFIRM_RUNS, CONFIRM_SEED = 10, 0
+FINALISTS = 5
+"""Settings per learner re-run with the full budget after a search with a smaller one."""
 
 
 @dataclass(frozen=True)
@@ -305,11 +313,18 @@ def search(
     seed: int = SEARCH_SEED,
     max_extensions: int = 3,
     engine: Engine = LOCAL,
+    around: Setting | None = None,
 ) -> list[Outcome]:
     """Every setting the protocol tries for ``learner``: the grid, the gradient learners'
     refinement, then edge extensions of the winner (at most ``max_extensions`` rounds); each
-    round is one batch of trials on ``engine``."""
-    return search_all([learner], task, budget, dof, runs, seed, max_extensions, engine)[learner]
+    round is one batch of trials on ``engine``.
+
+    ``around``: skip the grid and start from this setting (e.g. the choice at fewer DOFs), its
+    refinement and edge extensions only: a narrower search, for where the grid does not fit.
+    """
+    start = None if around is None else {learner: around}
+    args = (task, budget, dof, runs, seed, max_extensions, engine, start)
+    return search_all([learner], *args)[learner]
 
 
 def search_all(
@@ -321,10 +336,13 @@ def search_all(
     seed: int = SEARCH_SEED,
     max_extensions: int = 3,
     engine: Engine = LOCAL,
+    around: dict[str, Setting] | None = None,
 ) -> dict[str, list[Outcome]]:
     """:func:`search` of every learner, round by round: each round (the grids, the refinements,
     each extension) is one batch of trials of all learners on ``engine``. The trials are the
-    same as one learner after the other, so are the outcomes."""
+    same as one learner after the other, so are the outcomes. A learner in ``around`` starts
+    from its setting there instead of its grid (:func:`search`'s ``around``)."""
+    around = around or {}
     results: dict[str, dict[Setting, Outcome]] = {name: {} for name in learners}
     prefix = learners[0] if len(learners) == 1 else "all"
 
@@ -342,7 +360,11 @@ def search_all(
     def best(name: str) -> Setting:
         return select(list(results[name].values()))[0].setting
 
-    run({name: grid(name, budget.per_update) for name in learners}, "grid")
+    first = {
+        name: [around[name]] if name in around else grid(name, budget.per_update)
+        for name in learners
+    }
+    run(first, "start" if all(name in around for name in learners) else "grid")
     run({name: refine(name, best(name)) for name in learners}, "refine")
     for round_ in range(max_extensions):
         new = {name: _extensions(name, best(name), results[name]) for name in learners}
@@ -366,6 +388,48 @@ def _extensions(learner: str, best: Setting, tried: dict[Setting, Outcome]) -> l
     ]
 
 
+def shortlist(
+    learner: str,
+    task: str,
+    tried: Sequence[Outcome],
+    budget: Budget,
+    dof: int | None = None,
+    finalists: int = FINALISTS,
+    runs: int = SEARCH_RUNS,
+    seed: int = SEARCH_SEED,
+    engine: Engine = LOCAL,
+) -> list[Outcome]:
+    """The ``finalists`` best of ``tried`` (lowest mean final cost among stable settings, from a
+    search with a smaller budget) run again with the full ``budget``, the search's runs and seed;
+    the selection rule then picks among these."""
+    stable = sorted((o for o in tried if o.stable), key=lambda o: o.final)
+    best = [o.setting for o in stable[:finalists]] or [min(tried, key=Outcome.speed).setting]
+    return evaluate_all(learner, task, best, budget, runs, seed, dof, engine, "finalists")
+
+
+def select_across(outcomes: dict[Any, Sequence[Outcome]]) -> Setting:
+    """One setting for every case (e.g. every d of the arm), among the settings tried in every
+    case: the one stable in the most cases, then with the lowest sum over cases of
+    log10(final / the best final of that case), i.e. the closest on geometric average to each
+    case's best.
+
+    Raises:
+        ValueError: no setting was tried in every case.
+    """
+    finals = [{o.setting: o.final for o in tried} for tried in outcomes.values()]
+    common = [s for s in finals[0] if all(s in f for f in finals)]
+    if not common:
+        raise ValueError("no setting was tried in every case")
+    best = [min(f[s] for s in common) for f in finals]
+
+    def rank(setting: Setting) -> tuple[int, float]:
+        cases = [(f[setting], b) for f, b in zip(finals, best, strict=True)]
+        unstable = sum(not math.isfinite(x) for x, _ in cases)
+        return unstable, sum(math.log10(x / b) for x, b in cases if math.isfinite(x))
+
+    return min(common, key=rank)
+
+
 def robustness(
     learner: str,
     task: str,
@@ -375,10 +439,12 @@ def robustness(
     runs: int = CONFIRM_RUNS,
     seed: int = CONFIRM_SEED,
     engine: Engine = LOCAL,
+    scales: Sequence[float] = SCALES,
 ) -> list[tuple[float, Outcome]]:
-    """Both criteria with the main hyper-parameter scaled by :data:`SCALES` around ``setting``
+    """Both criteria with the main hyper-parameter scaled by ``scales`` around ``setting``
     (the 1× point is the confirmation of the chosen setting), one batch of trials on ``engine``."""
-    return robustness_all({learner: setting}, task, budget, dof, runs, seed, engine)[learner]
+    curves = robustness_all({learner: setting}, task, budget, dof, runs, seed, engine, scales)
+    return curves[learner]
 
 
 def robustness_all(
@@ -389,19 +455,20 @@ def robustness_all(
     runs: int = CONFIRM_RUNS,
     seed: int = CONFIRM_SEED,
     engine: Engine = LOCAL,
+    scales: Sequence[float] = SCALES,
 ) -> dict[str, list[tuple[float, Outcome]]]:
     """:func:`robustness` of each learner's chosen setting (``{learner: setting}``), all of them
     one batch of trials on ``engine``."""
     jobs = [
         (learner, replace(s, **{main_parameter(learner): getattr(s, main_parameter(learner)) * k}))
         for learner, s in settings.items()
-        for k in SCALES
+        for k in scales
     ]
     prefix = next(iter(settings)) if len(settings) == 1 else "all"
     outcomes = evaluate_jobs(jobs, task, budget, runs, seed, dof, engine, f"{prefix}-robustness")
-    n = len(SCALES)
+    n = len(scales)
     return {
-        learner: list(zip(SCALES, outcomes[i * n : (i + 1) * n], strict=True))
+        learner: list(zip(scales, outcomes[i * n : (i + 1) * n], strict=True))
         for i, learner in enumerate(settings)
     }
 
