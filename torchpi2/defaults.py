@@ -5,8 +5,8 @@ The ``reach`` and ``viapoint`` rows are what the comparison protocol chose
 ``experiments/results/protocol_{task}.md``, the rows in ``protocol_{task}.json``): noise std,
 annealing, reuse, learning rate, and ``updates``, the budget's number of updates for that reuse,
 so ``train.py --task T --learner L`` runs the reported setting. The arm rows, keyed
-``"arm:{d}"``, come from the earlier noise / learning-rate sweep (``tuning_arm_{d}.md``); PI²
-has no arm row, so its settings are the same for every d, as in the paper.
+``"arm:{d}"``, are the protocol's per d (``protocol_arm_{d}.md``); PI²'s one ``arm`` row is its
+one setting for every d, as in the paper (``protocol_arm_across.md``).
 Noise is the exploration std in θ units; learning rates are in θ² per unit of cost.
 """
 
@@ -43,21 +43,68 @@ TUNED: dict[tuple[str, str], dict[str, Any]] = {
     },
     ("enac", "reach"): {"noise_std": 10.0, "anneal": True, "learning_rate": 0.01, "updates": 200},
     ("enac", "viapoint"): {"noise_std": 0.1, "anneal": True, "learning_rate": 1.0, "updates": 100},
-    # Section 5.3, the d-DOF arm: gradient learners re-tuned per d ("all gradient algorithms
-    # required readjusting of learning rates for every example"); `arm` alone is 2 DOFs. PI²
-    # has no row: it explores with Arm.default_noise_std (10) whatever d.
-    ("reinforce", "arm"): {"noise_std": 2.0, "learning_rate": 0.03},
-    ("reinforce", "arm:2"): {"noise_std": 2.0, "learning_rate": 0.03},
-    ("reinforce", "arm:10"): {"noise_std": 2.0, "learning_rate": 0.1},
-    ("reinforce", "arm:50"): {"noise_std": 2.0, "learning_rate": 0.3},
-    ("gpomdp", "arm"): {"noise_std": 2.0, "learning_rate": 0.03},
-    ("gpomdp", "arm:2"): {"noise_std": 2.0, "learning_rate": 0.03},
-    ("gpomdp", "arm:10"): {"noise_std": 2.0, "learning_rate": 0.1},
-    ("gpomdp", "arm:50"): {"noise_std": 2.0, "learning_rate": 0.5},
-    ("enac", "arm"): {"noise_std": 5.0, "learning_rate": 0.001},
-    ("enac", "arm:2"): {"noise_std": 5.0, "learning_rate": 0.001},
-    ("enac", "arm:10"): {"noise_std": 2.0, "learning_rate": 0.01},
-    ("enac", "arm:50"): {"noise_std": 5.0, "learning_rate": 0.01},
+    # Section 5.3, the d-DOF arm (python experiments/tune.py --task arm --dof 2 10 50 --budget
+    # 3000 --narrow 50): the gradient learners tuned per d ("all gradient algorithms required
+    # readjusting of learning rates for every example"; `arm` alone is 2 DOFs); PI² has one row,
+    # the same setting for every d.
+    ("pi2", "arm"): {"noise_std": 20.0, "anneal": True, "reuse": 5, "updates": 1499},
+    ("reinforce", "arm"): {
+        "noise_std": 5.0,
+        "anneal": True,
+        "learning_rate": 0.02,
+        "updates": 1000,
+    },
+    ("reinforce", "arm:2"): {
+        "noise_std": 5.0,
+        "anneal": True,
+        "learning_rate": 0.02,
+        "updates": 1000,
+    },
+    ("reinforce", "arm:10"): {
+        "noise_std": 0.1,
+        "anneal": True,
+        "learning_rate": 0.025,
+        "updates": 1000,
+    },
+    ("reinforce", "arm:50"): {
+        "noise_std": 0.025,
+        "anneal": True,
+        "learning_rate": 0.1,
+        "updates": 1000,
+    },
+    ("gpomdp", "arm"): {"noise_std": 10.0, "anneal": True, "learning_rate": 0.02, "updates": 1000},
+    ("gpomdp", "arm:2"): {
+        "noise_std": 10.0,
+        "anneal": True,
+        "learning_rate": 0.02,
+        "updates": 1000,
+    },
+    ("gpomdp", "arm:10"): {
+        "noise_std": 0.1,
+        "anneal": True,
+        "learning_rate": 0.025,
+        "updates": 1000,
+    },
+    ("gpomdp", "arm:50"): {
+        "noise_std": 3.2,
+        "anneal": False,
+        "learning_rate": 0.2,
+        "updates": 1000,
+    },
+    ("enac", "arm"): {"noise_std": 0.2, "anneal": False, "learning_rate": 0.4, "updates": 1000},
+    ("enac", "arm:2"): {"noise_std": 0.2, "anneal": False, "learning_rate": 0.4, "updates": 1000},
+    ("enac", "arm:10"): {
+        "noise_std": 2.0,
+        "anneal": False,
+        "learning_rate": 0.004,
+        "updates": 1000,
+    },
+    ("enac", "arm:50"): {
+        "noise_std": 2.0,
+        "anneal": False,
+        "learning_rate": 0.016,
+        "updates": 1000,
+    },
     ("power", "viapoint"): {
         "noise_std": 10.0,
         "anneal": True,
