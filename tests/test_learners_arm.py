@@ -14,7 +14,6 @@ import torch
 
 from torchpi2.defaults import TUNED, tuned
 from torchpi2.jobs import TrainConfig, build, fill_defaults
-from torchpi2.tasks import Arm
 
 DOF = 10
 RUNS = 3
@@ -46,14 +45,19 @@ def test_every_learner_lowers_the_10_dof_cost(name: str) -> None:
 
 
 def test_tuned_rows_per_dof() -> None:
-    """Gradient learners have a row per d (the plain ``arm`` row is the 2-DOF one); PI² has
-    none, so it explores with the task's noise whatever d."""
+    """Gradient learners have a row per d (the plain ``arm`` row is the 2-DOF one); PI² has one
+    ``arm`` row, so it runs the same setting whatever d, and that row reaches the job."""
     for name in ("reinforce", "gpomdp", "enac"):
         for dof in (2, 10, 50):
             row = tuned(name, "arm", dof)
             assert row["noise_std"] > 0 and row["learning_rate"] > 0
         assert TUNED[(name, "arm")] == TUNED[(name, "arm:2")]
-    assert not any(learner == "pi2" and task.startswith("arm") for learner, task in TUNED)
+    assert [task for learner, task in TUNED if learner == "pi2" and task.startswith("arm")] == [
+        "arm"
+    ]
+    row = TUNED[("pi2", "arm")]
     for dof in (2, 10, 50):
         config = fill_defaults(TrainConfig(task="arm", learner="pi2", dof=dof))
-        assert config.noise_std == Arm.default_noise_std == 10.0 and config.learning_rate is None
+        assert config.noise_std == row["noise_std"] and config.learning_rate is None
+        assert config.anneal == row["anneal"] and config.reuse == row["reuse"]
+        assert config.updates == row["updates"]
