@@ -7,10 +7,10 @@ PI², REINFORCE, GPOMDP (the paper's "PG") and eNAC ("NAC"), and beside them the
 their own exploration (PI²-CMA, PI^BB, CMA-ES, not in the paper), learn the planar d-DOF arm of
 ``torchpi2.tasks.Arm`` (eq. 39) with 15 roll-outs per update under the comparison protocol of
 ``torchpi2/protocol.py`` (the same roll-out budget for every learner, 15 000 per run by default),
-each learner as one batch of ``--runs`` seeded runs. PI² has the same settings for every d (the
-task's noise, no learning rate); the gradient learners use their per-d rows of
-``torchpi2/defaults.py`` (``experiments/tune.py --task arm --dof d``), as the paper re-tuned their
-learning rates for every example.
+each learner as one batch of ``--runs`` seeded runs. PI² has one setting for every d (its
+``arm`` row of ``torchpi2/defaults.py``, no learning rate); the gradient learners use their per-d
+rows, as the paper re-tuned their learning rates for every example (both from ``python
+experiments/tune.py --task arm --dof 2 10 50 --budget 3000 --narrow 50``).
 
 Writes to ``experiments/results/``:
 
