@@ -147,6 +147,12 @@ def main() -> None:
         "extensions, no grid) and confirmed without the robustness curve, where the grid does "
         "not fit",
     )
+    parser.add_argument(
+        "--robustness-only",
+        action="store_true",
+        help="no search: the robustness curves of the tuned settings (torchpi2/defaults.py), "
+        "e.g. at a d whose narrow search skipped them; writes protocol_{label}_robustness.md",
+    )
     parser.add_argument("--out", default="experiments/results")
     sweep.add_arguments(parser)
     args = parser.parse_args()
@@ -168,6 +174,9 @@ def main() -> None:
     budget = protocol.budget_for(args.task)
     search_budget = budget if args.budget is None else Budget(args.budget, budget.per_update)
     command = shlex.join(["python", "experiments/tune.py", *sys.argv[1:]])
+    if args.robustness_only:
+        robustness_only(args, learners, dofs, labels, budget, engine, command)
+        return
     start = time.perf_counter()
     tried: dict = {d: {} for d in dofs}
     finals: dict = {d: {} for d in dofs}
@@ -234,7 +243,7 @@ def main() -> None:
             finals[d],
             chosen[d],
             across,
-            d in args.narrow,
+            NARROWED if d in args.narrow else "",
         )
     if across:
         write_across(out, args.task, dofs, across_rows, command, elapsed, search_budget, budget)
@@ -270,6 +279,29 @@ def write_across(out, task, dofs, rows, command, elapsed, search_budget, budget)
     print("\n".join(lines))
 
 
+NARROWED = (
+    " Narrow search at this d: each learner started from its choice at the previous d "
+    "(refinement and edge extensions only), confirmed without the robustness curve."
+)
+
+
+def robustness_only(args, learners, dofs, labels, budget, engine, command) -> None:
+    """``--robustness-only``: each learner's tuned setting scaled 1/10 … 10×, no search."""
+    start = time.perf_counter()
+    for d in dofs:
+        settings = {name: protocol.tuned_setting(name, args.task, d) for name in learners}
+        chosen = protocol.robustness_all(settings, args.task, budget, d, engine=engine)
+        elapsed = time.perf_counter() - start
+        remark = " No search: the settings of the tuned table (`torchpi2/defaults.py`)."
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        write_report(
+            out, f"{labels[d]}_robustness", command, elapsed, budget, budget, learners, {}, {},
+            chosen, [], remark,
+        )  # fmt: skip
+        print(f"{labels[d]}: {elapsed:.0f} s", flush=True)
+
+
 def write_report(
     out,
     label,
@@ -282,7 +314,7 @@ def write_report(
     finals,
     chosen,
     across,
-    narrow,
+    remark,
 ) -> None:
     """``protocol_{label}.md``/``.json``, the robustness figure and TensorBoard logs of one d."""
     rows, robust_rows, rows_json, curves = [], [], {}, {}
@@ -292,6 +324,8 @@ def write_report(
         same = speed_pick is None or speed_pick.setting == confirm.setting
         if name in across:
             note = "one setting for every d"
+        elif name not in tried:
+            note = "—"
         else:
             note = edge_note(name, confirm.setting, tried[name])
         rows.append(
@@ -310,12 +344,6 @@ def write_report(
         if len(chosen[name]) > 1:
             robust_rows.append([name, *(" / ".join(o.cells()[1:]) for _, o in chosen[name])])
             curves[name] = chosen[name]
-    narrowed = (
-        " Narrow search at this d: each learner started from its choice at the previous d "
-        "(refinement and edge extensions only), confirmed without the robustness curve."
-        if narrow
-        else ""
-    )
     lines = [
         f"# Comparison protocol on `{label}`",
         "",
@@ -330,7 +358,7 @@ def write_report(
         + f"; search {protocol.SEARCH_RUNS} runs from seed {protocol.SEARCH_SEED}, chosen "
         f"setting confirmed with {protocol.CONFIRM_RUNS} runs from seed {protocol.CONFIRM_SEED}. "
         "Rule: lowest mean final cost after the budget among stable settings; the fastest to "
-        "100× lower is shown beside it." + narrowed,
+        "100× lower is shown beside it." + remark,
         "",
         "## Chosen settings (confirmation runs)",
         "",
