@@ -41,11 +41,10 @@ DOG_LEARNERS = ("pi2", "pi2cma", "pibb")  # cmaes: no roll-out reuse, so not 100
 def learn(task: str, runs: int, seed: int, engine: sweep.Engine) -> dict[str, dict]:
     """PI², the gradient learners and the adaptive ones on ``task`` (``arm:{d}`` for the d-DOF
     arm), each one trial of ``runs`` runs under the protocol's budget."""
+    names = ["pi2", *GRADIENT, *ADAPTIVE]
     if task.startswith("arm:"):
-        names = ["pi2", *GRADIENT, *ADAPTIVE]
         budget = protocol.budget_for("arm").rollouts
         return run_arm(names, int(task.split(":")[1]), runs, budget, seed, engine)
-    names = ["pi2", *GRADIENT, *ADAPTIVE]
     return run_1dof(Figure(task, 15, tuple(names), ""), runs, seed, engine)
 
 

@@ -104,17 +104,16 @@ def across_dofs(name, args, dofs, finals, budget, engine) -> tuple[Setting, list
                 "across",
             ),
         ]
-    chosen = protocol.select_across({d: finals[d][name] for d in dofs})
-    best = {d: min(o.final for o in finals[d][name]) for d in dofs}
+    cases = {d: finals[d][name] for d in dofs}
+    chosen, gaps = protocol.select_across(cases), protocol.gaps_across(cases)
     rows = []
     for c in candidates:
         outcome = {d: next(o for o in finals[d][name] if o.setting == c) for d in dofs}
-        gaps = [outcome[d].final / best[d] for d in dofs]
         rows.append(
             [
                 ("**" + c.describe() + "** (chosen)") if c == chosen else c.describe(),
                 *(" / ".join(outcome[d].cells()[1:]) for d in dofs),
-                " · ".join(f"{g:.2f}" for g in gaps),
+                " · ".join(f"{g:.2f}" for g in gaps[c]),
             ]
         )
     return chosen, rows

@@ -407,11 +407,9 @@ def shortlist(
     return evaluate_all(learner, task, best, budget, runs, seed, dof, engine, "finalists")
 
 
-def select_across(outcomes: dict[Any, Sequence[Outcome]]) -> Setting:
-    """One setting for every case (e.g. every d of the arm), among the settings tried in every
-    case: the one stable in the most cases, then with the lowest sum over cases of
-    log10(final / the best final of that case), i.e. the closest on geometric average to each
-    case's best.
+def gaps_across(outcomes: dict[Any, Sequence[Outcome]]) -> dict[Setting, list[float]]:
+    """For each setting tried in every case (e.g. every d of the arm), its mean final cost ÷ the
+    best of those settings' in each case, one ratio per case (not finite where it is unstable).
 
     Raises:
         ValueError: no setting was tried in every case.
@@ -421,13 +419,25 @@ def select_across(outcomes: dict[Any, Sequence[Outcome]]) -> Setting:
     if not common:
         raise ValueError("no setting was tried in every case")
     best = [min(f[s] for s in common) for f in finals]
+    return {s: [f[s] / b for f, b in zip(finals, best, strict=True)] for s in common}
+
+
+def select_across(outcomes: dict[Any, Sequence[Outcome]]) -> Setting:
+    """One setting for every case, among the settings tried in every case (:func:`gaps_across`):
+    the one stable in the most cases, then with the lowest sum over cases of log10(final / the
+    best final of that case), i.e. the closest on geometric average to each case's best.
+
+    Raises:
+        ValueError: no setting was tried in every case.
+    """
+    gaps = gaps_across(outcomes)
 
     def rank(setting: Setting) -> tuple[int, float]:
-        cases = [(f[setting], b) for f, b in zip(finals, best, strict=True)]
-        unstable = sum(not math.isfinite(x) for x, _ in cases)
-        return unstable, sum(math.log10(x / b) for x, b in cases if math.isfinite(x))
+        ratios = gaps[setting]
+        unstable = sum(not math.isfinite(r) for r in ratios)
+        return unstable, sum(math.log10(r) for r in ratios if math.isfinite(r))
 
-    return min(common, key=rank)
+    return min(gaps, key=rank)
 
 
 def robustness(

@@ -268,10 +268,11 @@ def _result_buffer(size: int) -> Iterator[None]:
     """Ray Tune's result buffering for one ``fit``: up to ``size`` reports per remote call,
     waiting at most ``size`` seconds for them.
 
-    The buffer is Ray's environment variables, read when ``fit`` starts; those the caller set
-    are kept. Ray 2.61 passes the length and the time to ``Trainable.train_buffered`` in swapped
-    order, and takes the time from the *minimum* time on a small cluster, so all three get the
-    same number, which means the same either way round.
+    The buffer is Ray's environment variables, read when ``fit`` starts; if the caller set
+    ``TUNE_RESULT_BUFFER_LENGTH``, all three are left as the caller set them. Ray 2.61 passes
+    the length and the time to ``Trainable.train_buffered`` in swapped order, and takes the time
+    from the *minimum* time on a small cluster, so all three get the same number, which means
+    the same either way round.
     """
     saved = {name: os.environ.get(name) for name in _BUFFER_VARIABLES}
     if saved["TUNE_RESULT_BUFFER_LENGTH"] is None:
