@@ -42,7 +42,7 @@ import matplotlib.pyplot as plt
 from torchpi2 import protocol, search, sweep_flags
 from torchpi2.defaults import SETTINGS, case, record
 from torchpi2.jobs import accepted_options
-from torchpi2.learners import LEARNERS
+from torchpi2.learners import EXPLORING, LEARNERS
 from torchpi2.logging import TensorBoardLogger
 from torchpi2.plots import robustness_curves
 from torchpi2.protocol import Budget, Outcome, Setting
@@ -129,7 +129,7 @@ def across_dofs(name, args, dofs, finals, budget, engine) -> tuple[Setting, list
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", choices=sorted(TASKS), default="viapoint")
-    exploring = sorted(name for name, cls in LEARNERS.items() if not cls.differentiates)
+    exploring = sorted(EXPLORING)
     parser.add_argument("--learners", nargs="+", choices=exploring, default=exploring)
     parser.add_argument(
         "--dof",
@@ -185,9 +185,7 @@ def main() -> None:
         parser.error(
             "--narrow: DOFs among --dof, not the first (it is narrowed around the one before)"
         )
-    learners = [
-        n for n in args.learners if TASKS[args.task].log_reward or not LEARNERS[n].uses_log_reward
-    ]
+    learners = [n for n in args.learners if LEARNERS[n].unsuitable(TASKS[args.task]) is None]
     across = [n for n in learners if n in ACROSS_DOFS and len(dofs) > 1]
     args.noise = args.dynamics_noise
     suffix = f"_noise_{args.noise:g}" if args.noise else ""

@@ -63,10 +63,10 @@ import torch  # noqa: E402
 from torch import Tensor  # noqa: E402
 
 from torchpi2.dmp import DMP, Trajectory  # noqa: E402
-from torchpi2.learners import LEARNERS, Learner  # noqa: E402
+from torchpi2.learners import EXPLORING, LEARNERS, Learner  # noqa: E402
 from torchpi2.tasks.base import Task, theta_weight  # noqa: E402
 
-LEARNER_NAMES = [n for n, c in LEARNERS.items() if not c.differentiates]
+LEARNER_NAMES = EXPLORING
 """Every learner that explores (backprop rolls out one noiseless θ per update)."""
 
 
@@ -109,9 +109,8 @@ def make_learner(name: str, task: ViaPoints, runs: int, rollouts: int) -> Learne
     cls = LEARNERS[name]
     theta = task.initial_theta().expand(runs, -1, -1)
     kwargs = {"rollouts": rollouts, "noise_std": 1.0, "control_weight": task.control_weight}
-    if cls.uses_log_reward:
-        kwargs["log_reward"] = task.log_reward
-    if "learning_rate" in cls.__init__.__code__.co_varnames:
+    kwargs.update(cls.task_inputs(task))
+    if "learning_rate" in cls.defaults(task):
         kwargs["learning_rate"] = 1e-9
     return cls(task.dmp, theta, **kwargs)
 

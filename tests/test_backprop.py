@@ -92,7 +92,7 @@ def test_learns_the_10_dof_arm_below_pi2s_final_cost() -> None:
     # PI² reaches 2515 ± 152 after 1000 updates (README); backprop with the tuned α = 30 gets
     # below 2400 within 300 updates (measured 2.09e3 for every run, seed 0).
     job = build(TrainConfig(task="arm", learner="backprop", runs=3, dof=10))
-    assert job.learner.learning_rate == 30.0 and job.learner.rollouts == 1
+    assert job.learner.learning_rate == 30.0 and job.config.rollouts is None
     costs = job.learn(300).costs
     assert bool((costs[-1] < 2400).all()), costs[-1]
     assert job.learner.total_rollouts == 300
@@ -130,10 +130,10 @@ def test_resume_is_bit_identical_including_adam_state(tmp_path) -> None:
 
 def test_no_exploration_options_and_no_nondifferentiable_task() -> None:
     task = ViaPoint()
-    with pytest.raises(ValueError, match="backprop does not explore; it takes no noise_std=5"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'noise_std'"):
         Backprop(task.dmp, task.initial_theta(), noise_std=5.0)
     with pytest.raises(
-        TrainingError, match="does not explore; it takes no --rollouts, --noise-std"
+        TrainingError, match="learner 'backprop' does not take --rollouts, --noise-std"
     ):
         fill_defaults(TrainConfig(learner="backprop", rollouts=15, noise_std=3.0))
     assert TASKS["dog"].differentiable is False

@@ -10,11 +10,13 @@ import torch
 
 from torchpi2.checkpoints import load_checkpoint
 from torchpi2.jobs import TrainConfig, TrainingError, build
+from torchpi2.learners import EXPLORING as EXPLORING_LEARNERS
 from torchpi2.learners import LEARNERS
 from torchpi2.learners.core import NonFiniteCostError, UpdateError
+from torchpi2.tasks import TASKS
 from torchpi2.training import train
 
-EXPLORING = sorted(name for name, cls in LEARNERS.items() if not cls.differentiates)
+EXPLORING = sorted(EXPLORING_LEARNERS)
 
 
 def state_equal(a: dict, b: dict) -> bool:
@@ -56,7 +58,7 @@ class DivergedEvaluation:
 
 @pytest.mark.parametrize("learner", [*EXPLORING, "backprop"])
 def test_a_diverged_update_leaves_the_whole_learner_state_as_it_was(learner):
-    task = "viapoint" if LEARNERS[learner].uses_log_reward else "reach"  # PoWER needs a reward
+    task = "reach" if LEARNERS[learner].unsuitable(TASKS["reach"]) is None else "viapoint"
     config = TrainConfig(task=task, learner=learner, runs=2, updates=5, seed=1)
     job = build(config)
     # backprop evaluates twice per update (its gradient, then θ after the step): its third

@@ -6,7 +6,7 @@ import torch
 from torchpi2 import Reach, ViaPoint
 from torchpi2.dmp import DMP
 from torchpi2.jobs import TrainConfig, TrainingError, build, fill_defaults
-from torchpi2.learners import ENAC, GPOMDP, LEARNERS, PoWER, Reinforce
+from torchpi2.learners import ENAC, EXPLORING, GPOMDP, LEARNERS, PoWER, Reinforce
 from torchpi2.learners.exploration import NoiseSampler
 
 F64 = torch.float64
@@ -116,7 +116,7 @@ def test_power_refuses_a_task_without_probability_like_reward():
         PoWER(
             task.dmp, task.initial_theta(), rollouts=15, noise_std=10.0, log_reward=task.log_reward
         )
-    with pytest.raises(TrainingError, match="power needs a task"):
+    with pytest.raises(TrainingError, match=r"'power' needs a task .* 'reach' defines none"):
         build(TrainConfig(task="reach", learner="power"))
 
 
@@ -173,7 +173,7 @@ def test_every_learner_is_deterministic_and_round_trips_its_state(name):
     assert a.updates == c.updates == 5
 
 
-@pytest.mark.parametrize("name", sorted(n for n, c in LEARNERS.items() if not c.differentiates))
+@pytest.mark.parametrize("name", sorted(EXPLORING))
 def test_runs_in_a_batch_are_independent_searches(name):
     # Changing run 1's costs changes run 1's update and nothing else, bit for bit (backprop has
     # no ask/tell: its version is in test_backprop.py).
@@ -190,5 +190,5 @@ def test_runs_in_a_batch_are_independent_searches(name):
 
 
 def test_learning_rate_flag_rejected_for_pi2():
-    with pytest.raises(TrainingError, match="learner 'pi2' has no learning rate"):
+    with pytest.raises(TrainingError, match="learner 'pi2' does not take --learning-rate"):
         fill_defaults(TrainConfig(learner="pi2", learning_rate=0.1))

@@ -10,6 +10,7 @@ import pytest
 from torchpi2 import protocol, search
 from torchpi2.defaults import table, tuned
 from torchpi2.jobs import TrainConfig, build, fill_defaults
+from torchpi2.learners import gradient, power, sampling
 from torchpi2.protocol import Budget, Outcome, Setting
 
 
@@ -30,7 +31,7 @@ def test_grid_offers_every_learner_its_knobs():
     assert {s.learning_rate for s in pi2} == {None}
     enac = protocol.grid("enac", 15)
     assert {s.reuse for s in enac} == {0}  # on-policy: no reuse
-    assert {s.temperature for s in protocol.grid("power", 15)} == set(protocol.TEMPERATURES)
+    assert {s.temperature for s in protocol.grid("power", 15)} == set(power.TEMPERATURES)
     refined = protocol.refine("enac", Setting(1.0, 0.01))
     rates = sorted({s.learning_rate for s in refined})
     assert max(b / a for a, b in itertools.pairwise(rates)) == pytest.approx(2.0)
@@ -112,7 +113,7 @@ def test_a_narrow_search_starts_from_the_given_setting():
 def test_viapoint_protocol_on_a_tiny_grid_picks_the_known_winner(monkeypatch):
     """σ = 1e-3 cannot move θ by the hundreds the via-point needs within 10 updates; σ = 30 can,
     and annealing or reuse cannot make 1e-3 win. The protocol must pick σ = 30 by both criteria."""
-    monkeypatch.setattr(protocol, "NOISES", (1e-3, 30.0))
+    monkeypatch.setattr(sampling, "NOISES", (1e-3, 30.0))
     budget = Budget(150, 15)
     tried = search.search_all(["pi2"], "viapoint", budget, runs=3, max_extensions=0)["pi2"]
     assert len(tried) == 2 * 2 * 3  # noise × anneal × reuse
@@ -178,10 +179,10 @@ def test_pi2_default_viapoint_cuts_the_cost_100x_within_the_measured_budget():
 def test_all_learners_round_by_round_try_what_each_would_alone(monkeypatch):
     """search_all runs each round of every learner as one batch (one Ray experiment); the
     settings, their order and their outcomes are those of one learner after the other."""
-    monkeypatch.setattr(protocol, "NOISES", (1e-3, 30.0))
-    monkeypatch.setattr(protocol, "GRADIENT_NOISES", (0.1, 1.0))
-    monkeypatch.setattr(protocol, "COARSE_RATES", (1e-2, 1.0))
-    monkeypatch.setattr(protocol, "REFINE_STEPS", (0.5, 1.0))
+    monkeypatch.setattr(sampling, "NOISES", (1e-3, 30.0))
+    monkeypatch.setattr(gradient, "NOISES", (0.1, 1.0))
+    monkeypatch.setattr(gradient, "COARSE_RATES", (1e-2, 1.0))
+    monkeypatch.setattr(gradient, "REFINE_STEPS", (0.5, 1.0))
     budget = Budget(45, 15)
     learners = ["pi2", "enac"]
     together = search.search_all(learners, "viapoint", budget, runs=2, max_extensions=1)

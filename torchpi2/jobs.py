@@ -24,7 +24,7 @@ import torch
 
 from torchpi2.config import DTYPES, TrainConfig, config_fields, flag
 from torchpi2.defaults import TunedRowWarning, substitution, tuned
-from torchpi2.learners import LEARNERS, Callback, GradientLearner, History, Learner
+from torchpi2.learners import LEARNERS, Callback, History, Learner
 from torchpi2.learners.core import MetricsSink
 from torchpi2.tasks import TASKS, Task
 
@@ -34,6 +34,10 @@ class TrainingError(RuntimeError):
 
 
 # ----------------------------------------------------------------------- defaults
+
+LEARNER_SETTINGS = ("rollouts", "noise_std", "exploration", "anneal", "reuse", "learning_rate")
+"""The job settings a learner takes where its :meth:`~torchpi2.learners.Learner.defaults` names
+them (a sampling learner's exploration, a gradient learner's step size)."""
 
 
 def fill_defaults(config: TrainConfig) -> TrainConfig:
@@ -53,85 +57,59 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
             except ValueError as err:
                 raise TrainingError(f"{flag(f.name)}: {err}") from None
     task_cls, learner_cls = TASKS[config.task], LEARNERS[config.learner]
+    reason = learner_cls.unsuitable(task_cls)
+    if reason is not None:
+        raise TrainingError(f"learner {config.learner!r} {reason}")
     dof = task_cls.tuning_dof(target_options(config, "task"))
     table = tuned(config.learner, config.task, dof, noise=config.dynamics_noise)
-    gradient = issubclass(learner_cls, GradientLearner)
-    if config.learning_rate is not None and "learning_rate" not in accepted_options(learner_cls):
-        raise TrainingError(f"learner {config.learner!r} has no learning rate")
-    if learner_cls.differentiates:
-        return differentiable_defaults(config, table)
-    default_reuse = task_cls.default_reuse if learner_cls.supports_reuse else 0
-    filled = dataclasses.replace(
-        config,
-        updates=table.get("updates", task_cls.default_updates)
-        if config.updates is None
-        else config.updates,
-        rollouts=task_cls.default_rollouts if config.rollouts is None else config.rollouts,
-        noise_std=table.get(
-            "noise_std", learner_cls.default_noise_std or task_cls.default_noise_std
-        )
-        if config.noise_std is None
-        else config.noise_std,
-        exploration=learner_cls.default_exploration
-        if config.exploration is None
-        else config.exploration,
-        reuse=int(table.get("reuse", default_reuse)) if config.reuse is None else config.reuse,
-        anneal=bool(table.get("anneal", False)) if config.anneal is None else config.anneal,
-        learning_rate=table.get("learning_rate")
-        if config.learning_rate is None
-        else config.learning_rate,
-        task_options={**table.get("task", {}), **config.task_options},
-        learner_options={**table.get("learner", {}), **config.learner_options},
-    )
-    if config.rollouts is not None and config.reuse is None and filled.reuse >= filled.rollouts:
+    settings = learner_cls.defaults(task_cls)
+    given = [name for name in LEARNER_SETTINGS if getattr(config, name) is not None]
+    refused = [flag(name) for name in given if name not in settings]
+    if refused:
+        raise TrainingError(f"learner {config.learner!r} does not take {', '.join(refused)}")
+    filled = {
+        name: table.get(name, default) if getattr(config, name) is None else getattr(config, name)
+        for name, default in settings.items()
+    }
+    if "reuse" in filled:
+        filled["reuse"] = int(filled["reuse"])
+    given_rollouts = config.rollouts is not None and config.reuse is None
+    if "reuse" in settings and given_rollouts and filled["reuse"] >= config.rollouts:
         source = "the tuned table's" if "reuse" in table else f"task {config.task!r}'s"
         raise TrainingError(
-            f"--rollouts {config.rollouts} is too few for {source} reuse of {filled.reuse} "
-            f"roll-outs; pass --reuse K with K < {config.rollouts} too"
+            f"--rollouts {config.rollouts} is too few for {source} reuse of "
+            f"{filled['reuse']} roll-outs; pass --reuse K with K < {config.rollouts} too"
         )
-    if gradient and filled.learning_rate is None:
+    if "learning_rate" in settings and filled["learning_rate"] is None:
         raise TrainingError(
             f"no tuned learning rate for {config.learner} on {config.task}; "
             f"pass --learning-rate (experiments/tune.py finds one)"
         )
-    return filled
-
-
-def differentiable_defaults(config: TrainConfig, table: dict[str, Any]) -> TrainConfig:
-    """:func:`fill_defaults` for a learner that differentiates the cost (``backprop``): the task
-    must be differentiable, and the exploration flags, which it would ignore, are refused (the
-    roll-outs, noise std and reuse stay ``None``)."""
-    task_cls = TASKS[config.task]
-    if not task_cls.differentiable:
-        raise TrainingError(
-            f"learner {config.learner!r} needs a differentiable task; task {config.task!r} "
-            "is not (its cost is not a torch function of θ)"
-        )
-    given = [
-        flag(name)
-        for name, bad in (
-            ("rollouts", config.rollouts is not None),
-            ("noise_std", config.noise_std is not None),
-            ("reuse", config.reuse not in (None, 0)),
-            ("anneal", config.anneal),
-            ("exploration", config.exploration not in (None, "active")),
-        )
-        if bad
-    ]
-    if given:
-        raise TrainingError(
-            f"learner {config.learner!r} does not explore; it takes no {', '.join(given)}"
-        )
     return dataclasses.replace(
         config,
-        updates=task_cls.default_updates if config.updates is None else config.updates,
-        exploration="active",
-        anneal=False,
-        learning_rate=table.get("learning_rate")
-        if config.learning_rate is None
-        else config.learning_rate,
+        **filled,
+        updates=table.get("updates", task_cls.default_updates)
+        if config.updates is None
+        else config.updates,
         task_options={**table.get("task", {}), **config.task_options},
+        learner_options={**table.get("learner", {}), **config.learner_options},
     )
+
+
+def learner_keywords(config: TrainConfig, task: Task) -> dict[str, Any]:
+    """The constructor keywords of the filled-in ``config``'s job settings that its learner takes
+    (:data:`LEARNER_SETTINGS` named by its :meth:`~torchpi2.learners.Learner.defaults`): the
+    noise std as the task's exploration std, annealing over the run's updates."""
+    keywords: dict[str, Any] = {}
+    for name in LEARNERS[config.learner].defaults(type(task)):
+        value = getattr(config, name)
+        if name == "anneal":
+            keywords["anneal_updates"] = config.updates if value else None
+        elif name == "noise_std":
+            keywords["noise_std"] = task.exploration_std(value)
+        else:
+            keywords[name] = value
+    return keywords
 
 
 def target_options(config: TrainConfig, target: str) -> dict[str, Any]:
@@ -257,10 +235,6 @@ def build(config: TrainConfig, task: Task | None = None) -> Job:
     task_options = target_options(config, "task")
     check_options(f"task {config.task!r}", task_cls, task_options)
     learner_options = target_options(config, "learner")
-    if config.learning_rate is not None:
-        learner_options["learning_rate"] = config.learning_rate
-    if learner_cls.uses_log_reward:
-        learner_options["log_reward"] = None  # the task's, below
     check_options(f"learner {config.learner!r}", learner_cls, learner_options)
     if config.dynamics_noise and not task_cls.supports_dynamics_noise:
         raise TrainingError(
@@ -275,8 +249,6 @@ def build(config: TrainConfig, task: Task | None = None) -> Job:
             raise TrainingError(f"task {config.task!r}: {err}") from err
     elif task.name != config.task:
         raise TrainingError(f"the given task is {task.name!r}, the config's {config.task!r}")
-    if learner_cls.uses_log_reward:
-        learner_options["log_reward"] = task.log_reward
     check_memory(config, task)
     generator = torch.Generator(device=task.dmp.device).manual_seed(config.seed)
     if config.dynamics_noise:
@@ -292,12 +264,9 @@ def build(config: TrainConfig, task: Task | None = None) -> Job:
         learner = learner_cls(
             task.dmp,
             theta + config.init_std * perturbation,
-            rollouts=config.rollouts,
-            noise_std=None if config.noise_std is None else task.exploration_std(config.noise_std),
             control_weight=task.control_weight,
-            exploration=config.exploration,
-            anneal_updates=config.updates if config.anneal else None,
-            reuse=config.reuse,
+            **learner_keywords(config, task),
+            **learner_cls.task_inputs(task),
             **learner_options,
         )
     except (TypeError, ValueError) as err:

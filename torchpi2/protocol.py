@@ -8,14 +8,17 @@ same way:
   ``default_updates × default_rollouts`` (:func:`budget_for`). A setting that reuses k of its K
   roll-outs runs only K − k new ones per update after the first, so it gets more updates for the
   same roll-outs (:meth:`Budget.updates`), as the dog's 19 updates = 100 trials do.
-- **Knobs** (:func:`grid`): every exploring learner gets the noise std on a log grid spanning
+- **Knobs** (:func:`grid`): each learner states its own search space
+  (:meth:`~torchpi2.learners.Learner.search_space`, beside its class). Every exploring learner
+  gets the noise std on a log grid spanning
   three decades and annealing on/off; the off-policy learners (PI², PoWER) also reuse
   k ∈ {0, K/3, K/2}; the gradient learners (REINFORCE, GPOMDP, eNAC) a learning rate, first on a
   grid of 10× steps, then refined in 2× steps around the best (:func:`refine`). A winner on the
   edge of a grid has its grid extended (:func:`extend`) until it is inside or a limit is reached.
   The learners that adapt their own exploration (PI²-CMA, PI^BB, CMA-ES, pycma) keep their one
   initial std on every task (that they need no tuning is what they are for); PI²-CMA and PI^BB
-  get their covariance constants, :data:`ADAPTIVE_KNOBS`, the same grid on every task.
+  get their covariance constants,
+  :data:`~torchpi2.learners.covariance.ADAPTIVE_KNOBS`, the same grid on every task.
 - **Measures** of every setting (:class:`Outcome`): roll-outs until the mean noiseless cost is
   10× and 100× below the start, the final cost after the budget (mean ± sample std over runs)
   and the anytime score (:func:`torchpi2.stats.anytime`: the mean of log10(cost / start) over
@@ -37,47 +40,27 @@ same way:
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from torchpi2.defaults import tuned
-from torchpi2.jobs import TrainConfig, accepted_options, fill_defaults
-from torchpi2.learners import LEARNERS, GradientLearner
+from torchpi2.jobs import TrainConfig, fill_defaults
+from torchpi2.learners import LEARNERS
 from torchpi2.report import rollouts_until
 from torchpi2.stats import anytime, std
 from torchpi2.sweep import LOCAL, Engine
 from torchpi2.tasks import TASKS
 
-NOISES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
-"""Noise std grid of PI² and PoWER (θ units): three decades in 1-2-5 steps."""
-GRADIENT_NOISES = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
-"""Noise std grid of the gradient learners: three decades, lower (they were tuned at 1-10)."""
-COARSE_RATES = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0)
-"""First learning-rate grid of the gradient learners (10× steps), refined by :func:`refine`."""
-REFINE_STEPS = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
-"""Factors around the coarse winner's learning rate: 2× steps spanning 64×."""
-TEMPERATURES = (1e2, 1e3, 1e4)
-"""PoWER's via-point reward temperature λ in r̃ = exp(-r/λ)."""
 SCALES = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
 """Robustness curve: the main hyper-parameter scaled 1/10 … 10× around its tuned value."""
 SEARCH_RUNS, SEARCH_SEED = 5, 1000
 CONFIRM_RUNS, CONFIRM_SEED = 10, 0
 FINALISTS = 5
 """Settings per learner re-run with the full budget after a search with a smaller one."""
-ADAPTIVE_KNOBS: dict[str, tuple[Any, ...]] = {
-    "covariance_learning_rate": (1.0, 0.5, 0.2),
-    "relative_floor": (0.01, 1e-4, 0.0),
-    "min_std_fraction": (None, 1e-4),
-}
-"""The grid of the learners that adapt a covariance (PI²-CMA, PI^BB), the same on every task:
-the covariance learning rate λ (1 is Stulp & Sigaud's and dmpbbo's), the floor on every
-eigenvalue relative to the largest (0.01 is Stulp's ``lower_relative``) and an absolute floor on
-the std as a fraction of σ₀ (none in the paper); σ₀ stays their one initial std."""
 KNOB_NAMES = {
     "covariance_learning_rate": "λ_cov",
     "relative_floor": "relative floor",
@@ -137,7 +120,7 @@ def budget_for(task: str, per_update: int | None = None) -> Budget:
 def main_parameter(learner: str) -> str:
     """The knob of the robustness curve: the learning rate of a gradient learner, else the
     noise std."""
-    return "learning_rate" if issubclass(LEARNERS[learner], GradientLearner) else "noise_std"
+    return LEARNERS[learner].knobs[0]
 
 
 def config(
@@ -299,45 +282,20 @@ def evaluate_jobs(
 
 
 def grid(learner: str, per_update: int) -> list[Setting]:
-    """The first grid of ``learner`` (see the module docstring); PoWER also gets λ."""
-    cls = LEARNERS[learner]
-    if cls.differentiates:
+    """The first grid of ``learner``: its own
+    :meth:`~torchpi2.learners.Learner.search_space` (see the module docstring)."""
+    points = LEARNERS[learner].search_space(per_update)
+    if not points:
         raise ValueError(f"learner {learner!r} does not explore; it has no grid")
-    if cls.default_noise_std is not None:  # adapts its own exploration: its one σ₀
-        if not set(ADAPTIVE_KNOBS) <= accepted_options(cls):
-            return [Setting(cls.default_noise_std, None, False, 0, None)]
-        return [
-            Setting(cls.default_noise_std, options=tuple(zip(ADAPTIVE_KNOBS, values, strict=True)))
-            for values in itertools.product(*ADAPTIVE_KNOBS.values())
-        ]
-    gradient = issubclass(cls, GradientLearner)
-    noises = GRADIENT_NOISES if gradient else NOISES
-    rates: Sequence[float | None] = COARSE_RATES if gradient else (None,)
-    reuses = sorted({0, per_update // 3, per_update // 2}) if cls.supports_reuse else [0]
-    temps: Sequence[float | None] = TEMPERATURES if cls.uses_log_reward else (None,)
-    return [
-        Setting(noise, rate, anneal, reuse, temp)
-        for noise in noises
-        for rate in rates
-        for anneal in (False, True)
-        for reuse in reuses
-        for temp in temps
-    ]
+    return [Setting(**point) for point in points]
 
 
 def refine(learner: str, best: Setting) -> list[Setting]:
-    """A gradient learner's learning rate in 2× steps around ``best`` (×1/8 … ×8), at its noise
-    and the neighbouring noises of the grid, annealed or not; nothing for the other learners."""
-    if not issubclass(LEARNERS[learner], GradientLearner) or best.learning_rate is None:
-        return []
-    i = GRADIENT_NOISES.index(best.noise_std) if best.noise_std in GRADIENT_NOISES else None
-    noises = [best.noise_std] if i is None else list(GRADIENT_NOISES[max(0, i - 1) : i + 2])
-    return [
-        replace(best, noise_std=noise, learning_rate=best.learning_rate * f, anneal=anneal)
-        for noise in noises
-        for f in REFINE_STEPS
-        for anneal in (False, True)
-    ]
+    """The settings ``learner`` tries around ``best`` (its
+    :meth:`~torchpi2.learners.Learner.refine_space`: a gradient learner's learning rate in 2×
+    steps, ×1/8 … ×8, at its noise and the neighbouring noises, annealed or not; nothing for
+    the other learners)."""
+    return [Setting(**point) for point in LEARNERS[learner].refine_space(asdict(best))]
 
 
 def on_edge(value: float, values: Sequence[float]) -> int:

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
+from torchpi2.learners import LEARNERS
 from torchpi2.protocol import (
     CONFIRM_RUNS,
     CONFIRM_SEED,
@@ -97,13 +98,11 @@ def search_all(
 
 def _extensions(learner: str, best: Setting, tried: dict[Setting, Outcome]) -> list[Setting]:
     """The settings not yet in ``tried`` that extend the grid past the edges ``best`` is on:
-    its main knob's, and a gradient learner's noise std too."""
-    knobs = [main_parameter(learner)]
-    if knobs[0] == "learning_rate":
-        knobs.append("noise_std")
+    its learner's :attr:`~torchpi2.learners.Learner.knobs`' (a gradient learner's learning rate
+    and noise std, another's noise std)."""
     return [
         s
-        for name in knobs
+        for name in LEARNERS[learner].knobs
         for s in extend(best, name, [getattr(x, name) for x in tried])
         if s not in tried
     ]

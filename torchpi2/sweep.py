@@ -115,8 +115,7 @@ def run_trial(config: TrainConfig, report: Report | None = None) -> TrialResult:
     """Learn one trial in this process; ``report`` receives the initial point and every update."""
     try:
         job = build(config)
-        history = History()
-        history.record(job.learner.evaluate(job.task), job.learner.total_rollouts)
+        history = job.learner.start_history(job.task)
         callbacks = []
         if report is not None:
             report(0, 0, history.cost[0])

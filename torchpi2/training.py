@@ -21,7 +21,7 @@ from torchpi2.checkpoints import (
     load_checkpoint,
 )
 from torchpi2.jobs import Job, TrainConfig, TrainingError, build
-from torchpi2.learners import Callback, History
+from torchpi2.learners import Callback
 from torchpi2.logging import (
     BAND_LAYOUT,
     Logger,
@@ -117,8 +117,7 @@ def _learn(
         if config.save is not None and _same_file(config.save, str(config.resume)):
             saved_updates = learner.updates
     else:
-        history = History()
-        history.record(learner.evaluate(job.task), learner.total_rollouts)
+        history = learner.start_history(job.task)
     run_dir = new_run_dir(config)
     values = update_values(
         config.runs, config.rollouts or 1, job.task.dmp.n_steps, job.task.dmp.dof

@@ -1,30 +1,33 @@
 """Learners: PI² and the paper's comparison algorithms, on one ask/tell base class."""
 
 from torchpi2.learners.backprop import Backprop
-from torchpi2.learners.base import Learner
 from torchpi2.learners.cmaes import CMAES
 from torchpi2.learners.core import Exploration, History, NonFiniteCostError, UpdateError
 from torchpi2.learners.covariance import CovarianceLearner
 from torchpi2.learners.enac import ENAC
 from torchpi2.learners.gpomdp import GPOMDP
 from torchpi2.learners.gradient import GradientLearner
-from torchpi2.learners.loop import Callback
+from torchpi2.learners.learner import Callback, Learner, Step
 from torchpi2.learners.pi2 import PI2
 from torchpi2.learners.pi2cma import PI2CMA
 from torchpi2.learners.pibb import PIBB
 from torchpi2.learners.power import PoWER
 from torchpi2.learners.pycma import PyCMA
 from torchpi2.learners.reinforce import Reinforce
+from torchpi2.learners.sampling import SamplingLearner
 
 LEARNERS: dict[str, type[Learner]] = {
     cls.name: cls
     for cls in (PI2, Reinforce, GPOMDP, ENAC, PoWER, Backprop, PI2CMA, PIBB, CMAES, PyCMA)
 }
-"""Learner classes by their ``--learner`` name."""
+"""Learner classes by their ``--learner`` name: adding a learner is its file plus its line here."""
+EXPLORING = [name for name, cls in LEARNERS.items() if issubclass(cls, SamplingLearner)]
+"""The learners that explore (ask → roll out → tell); ``backprop`` differentiates instead."""
 
 __all__ = [
     "CMAES",
     "ENAC",
+    "EXPLORING",
     "GPOMDP",
     "LEARNERS",
     "PI2",
@@ -41,5 +44,7 @@ __all__ = [
     "PoWER",
     "PyCMA",
     "Reinforce",
+    "SamplingLearner",
+    "Step",
     "UpdateError",
 ]

@@ -22,9 +22,11 @@ import torch
 from torch import Tensor
 
 from torchpi2.dmp import DMP
-from torchpi2.learners.base import Learner
-from torchpi2.learners.core import Exploration, Objective, UpdateError
+from torchpi2.learners.core import Objective, UpdateError
+from torchpi2.learners.learner import Learner, Step, TaskDefaults
 
+LEARNING_RATE = 10.0
+"""Adam's step α where none is tuned (the arm's tuned α is in ``torchpi2/settings.json``)."""
 BETAS = (0.9, 0.999)
 """Adam's decay rates of the first and second moment estimates (Kingma & Ba's defaults)."""
 EPS = 1e-8
@@ -38,62 +40,54 @@ class Backprop(Learner):
 
     The R runs are independent: J is summed over runs before the backward pass, and Adam
     (one ``torch.optim.Adam`` over the ``[R, d, p]`` θ) works per element, so each run follows
-    its own gradient.
+    its own gradient. It does not explore, so it takes none of the sampling learners' settings
+    (roll-outs, noise, exploration, annealing, reuse).
 
     Args:
         dmp: the DMP set.
         theta: initial parameters ``[d, p]`` or ``[R, d, p]``.
         learning_rate: Adam's step α, in θ units: the largest a parameter moves in one update is
-            about α. Default 10 (30 on the arm in ``torchpi2/defaults.py``).
+            about α.
         lr_decay: if set, α falls linearly to :data:`LR_MIN` × α over this many updates and
             stays there (Adam with a constant α keeps jittering by about α around the optimum).
         control_weight: control-cost weight r_d, a float or ``[d]``.
-        rollouts, noise_std, exploration, anneal_updates, reuse: accepted only at the values
-            meaning "no exploration" (None or 1, None, ``"active"``, None, None or 0), so that a
-            setting that would do nothing is refused, not ignored.
     """
 
     name: ClassVar[str] = "backprop"
-    min_rollouts: ClassVar[int] = 1
-    supports_reuse: ClassVar[bool] = False
-    differentiates: ClassVar[bool] = True
 
     def __init__(
         self,
         dmp: DMP,
         theta: Tensor,
         *,
-        learning_rate: float = 10.0,
+        learning_rate: float = LEARNING_RATE,
         lr_decay: int | None = None,
         control_weight: float | Tensor = 0.0,
-        rollouts: int | None = None,
-        noise_std: float | None = None,
-        exploration: str = "active",
-        anneal_updates: int | None = None,
-        reuse: int | None = None,
     ) -> None:
-        unused = [
-            what
-            for what, bad in (
-                (f"rollouts={rollouts}", rollouts not in (None, 1)),
-                (f"noise_std={noise_std}", noise_std is not None),
-                (f"exploration={exploration!r}", exploration != "active"),
-                (f"anneal_updates={anneal_updates}", anneal_updates is not None),
-                (f"reuse={reuse}", reuse not in (None, 0)),
-            )
-            if bad
-        ]
-        if unused:
-            raise ValueError(f"backprop does not explore; it takes no {', '.join(unused)}")
         if not (learning_rate > 0 and learning_rate < float("inf")):
             raise ValueError(f"learning rate must be a positive number, got {learning_rate}")
         if lr_decay is not None and lr_decay < 1:
             raise ValueError(f"lr_decay must be at least 1, got {lr_decay}")
-        super().__init__(dmp, theta, rollouts=1, noise_std=1.0, control_weight=control_weight)
+        super().__init__(dmp, theta, control_weight=control_weight)
         self.learning_rate, self.lr_decay = float(learning_rate), lr_decay
         self._param = self.theta.clone()
         """The tensor ``_adam`` steps: θ is copied into it before a step and out of it after."""
         self._adam = torch.optim.Adam([self._param], lr=self.learning_rate, betas=BETAS, eps=EPS)
+
+    @classmethod
+    def defaults(cls, task: TaskDefaults) -> dict[str, Any]:
+        """Only a learning rate, :data:`LEARNING_RATE`."""
+        del task
+        return {"learning_rate": LEARNING_RATE}
+
+    @classmethod
+    def unsuitable(cls, task: TaskDefaults) -> str | None:
+        if not task.differentiable:
+            return (
+                f"needs a differentiable task; task {getattr(task, 'name', task)!r} is not (its "
+                "cost is not a torch function of θ)"
+            )
+        return None
 
     def current_lr(self) -> float:
         """α of the next update (after the linear decay, if any)."""
@@ -119,12 +113,10 @@ class Backprop(Learner):
             (grad,) = torch.autograd.grad(J.sum(), theta)
         return J.detach(), grad
 
-    def _update(self, objective: Objective, generator: torch.Generator) -> dict[str, Any]:
-        """One update: J and ∇J by autograd → Adam step → noiseless evaluation (checked and
-        logged by :meth:`Learner.update`).
+    def _step(self, objective: Objective, generator: torch.Generator) -> Step:
+        """J and ∇J by autograd → one Adam step (checked by :meth:`Learner.update`).
 
         ``generator`` is not used (no exploration); it is accepted for the common interface.
-        Returns the metrics; ``"cost"`` is the noiseless cost per run ``[R]`` after the update.
 
         Raises:
             UpdateError: J or its gradient is not finite, or the objective is not
@@ -136,7 +128,7 @@ class Backprop(Learner):
             raise UpdateError(f"backprop needs a differentiable task; {name!r} is not")
         start = time.perf_counter()
         J, grad = self.gradient(objective)
-        elapsed = max(time.perf_counter() - start, 1e-9)
+        seconds = time.perf_counter() - start
         bad = ~(torch.isfinite(J) & torch.isfinite(grad).flatten(1).all(1))
         if bool(bad.any()):
             run = int(bad.nonzero()[0])
@@ -155,25 +147,13 @@ class Backprop(Learner):
         self.theta = self._param.detach().clone()
         self.updates += 1
         self.total_rollouts += 1
-        cost = self.evaluate(objective)
-        metrics: dict[str, Any] = {
+        metrics = {
             "charts/rollout_cost_mean": float(J.mean()),
-            "charts/noiseless_cost": float(cost.mean()),
             "learner/gradient_norm": float(grad.flatten(1).norm(dim=1).mean()),
             "learner/update_norm": float(delta.flatten(1).norm(dim=1).mean()),
             "learner/learning_rate": lr,
-            "time/rollouts_per_s": self.runs / elapsed,
         }
-        metrics["cost"] = cost
-        return metrics
-
-    def ask(self, generator: torch.Generator) -> Exploration:
-        raise NotImplementedError("backprop does not explore: call update(objective, ...)")
-
-    def _delta(
-        self, noise: Tensor, costs: Tensor, immediate: Tensor
-    ) -> tuple[Tensor, dict[str, float]]:
-        raise NotImplementedError("backprop needs the objective: call update(objective, ...)")
+        return Step(metrics, self.runs, seconds)
 
     def evaluate(self, objective: Objective) -> Tensor:
         with torch.no_grad():

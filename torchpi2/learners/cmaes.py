@@ -10,11 +10,8 @@ from torch import Tensor
 
 from torchpi2.dmp import DMP
 from torchpi2.held import HeldParams
-from torchpi2.learners.base import Learner
-from torchpi2.learners.core import Exploration
 from torchpi2.learners.covariance import (
-    INITIAL_STD,
-    check_adaptive,
+    AdaptiveLearner,
     gaussian,
     spectrum_metrics,
     weighted_covariance,
@@ -34,7 +31,7 @@ def hansen_population(n: int) -> int:
     return 4 + int(3 * math.log(n))
 
 
-class CMAES(Learner):
+class CMAES(AdaptiveLearner):
     """CMA-ES with cumulative step-size adaptation, rank-one and rank-μ covariance updates,
     and by default the active update (negative weights for the worst λ − μ samples), as in the
     tutorial's Table 1 and pycma's defaults; batched over runs.
@@ -52,8 +49,8 @@ class CMAES(Learner):
     at most :data:`MAX_CONDITION`. On-policy: no roll-out reuse.
 
     Args:
-        dmp, theta, **kwargs: as :class:`~torchpi2.learners.base.Learner` (``"constant"``
-            exploration, no annealing).
+        dmp, theta, **kwargs: as :class:`~torchpi2.learners.covariance.AdaptiveLearner`
+            (``"constant"`` exploration, no annealing).
         active: the active covariance update (Hansen's default); ``False``: positive weights
             only (the tutorial's basic algorithm).
         population: ``"rollouts"``: λ = the roll-outs per update K, so that every learner of a
@@ -63,8 +60,6 @@ class CMAES(Learner):
     name: ClassVar[str] = "cmaes"
     min_rollouts: ClassVar[int] = 4
     supports_reuse: ClassVar[bool] = False
-    default_exploration: ClassVar[str] = "constant"
-    default_noise_std: ClassVar[float | None] = INITIAL_STD
 
     def __init__(
         self,
@@ -77,7 +72,7 @@ class CMAES(Learner):
     ) -> None:
         if population not in POPULATIONS:
             raise ValueError(f"unknown cmaes population {population!r}; choose from {POPULATIONS}")
-        super().__init__(dmp, theta, **check_adaptive(self.name, kwargs))
+        super().__init__(dmp, theta, **kwargs)
         std = self.noise_std.max(0).values if self.noise_std.dim() == 2 else self.noise_std
         self.noise_std = std
         self.explored = (std > 0).repeat_interleave(dmp.n_basis).nonzero()[:, 0]  # [n]
@@ -133,13 +128,11 @@ class CMAES(Learner):
         var = self.sigma[:, None].square() * torch.diagonal(self.C, dim1=-2, dim2=-1)
         return self.embed(var).reshape(self.runs, self.dmp.dof, -1).mean(-1).sqrt().mean(0)
 
-    def ask(self, generator: torch.Generator) -> Exploration:
+    def _draw(self, rollouts: int, generator: torch.Generator) -> HeldParams:
         """λ samples ε = σ B D z per run, the same at every time step."""
-        eps = gaussian(self.B * self.D[:, None, :], self.rollouts, generator)  # [R, K, n]
+        eps = gaussian(self.B * self.D[:, None, :], rollouts, generator)  # [R, K, n]
         eps = self.embed(eps * self.sigma[:, None, None])
-        eps = eps.reshape(self.runs, self.rollouts, self.dmp.dof, self.dmp.n_basis)
-        noise = HeldParams(eps, None, self.sampler.segment, self.sampler.mask)  # held in time
-        return Exploration(noise.shift(self.theta[:, None]), noise)
+        return self.held_constant(eps.reshape(self.runs, rollouts, self.dmp.dof, -1))
 
     def embed(self, y: Tensor) -> Tensor:
         """``[..., n]`` of the searched coordinates → ``[..., d·p]`` (zero where unexplored)."""

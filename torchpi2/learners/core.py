@@ -163,6 +163,27 @@ class History:
         )
 
 
+def check_tensor(value: Any, name: str, shape: tuple[int | None, ...]) -> Tensor:
+    """``value`` if it is a tensor of ``shape`` (``None``: any size there), else ``ValueError``
+    naming it as a checkpoint field."""
+    if not isinstance(value, Tensor):
+        raise ValueError(f"checkpoint {name} is not a tensor, got {type(value).__name__}")
+    fits = value.dim() == len(shape) and all(
+        n is None or n == m for n, m in zip(shape, value.shape, strict=True)
+    )
+    if not fits:
+        want = ", ".join("*" if n is None else str(n) for n in shape)
+        raise ValueError(f"checkpoint {name} is {list(value.shape)}, this run needs [{want}]")
+    return value
+
+
+def check_count(value: Any, name: str) -> int:
+    """``value`` if it is an integer >= 0, else ``ValueError`` naming it as a checkpoint field."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError(f"checkpoint {name} must be an integer >= 0, got {value!r}")
+    return value
+
+
 def _integer(name: str, value: Any) -> int:
     """``value`` as an ``int`` (numpy integers too); ``TypeError`` naming it for 15.5 or True."""
     if isinstance(value, bool):

@@ -5,8 +5,10 @@
   with A Aᵀ = Σ to sample from;
 - :func:`gaussian`: ε = A z, z ~ N(0, I), batched;
 - :func:`spectrum_metrics`: the largest and smallest std and the condition number, for logging;
-- :func:`check_adaptive`: the base-class options such a learner accepts;
-- :class:`CovarianceLearner`: a :class:`~torchpi2.learners.base.Learner` whose exploration is
+- :class:`AdaptiveLearner`: a :class:`~torchpi2.learners.sampling.SamplingLearner` that adapts
+  its own exploration (PI²-CMA, PI^BB, CMA-ES, pycma): its options checked once, its one
+  initial std, one draw held for the whole roll-out;
+- :class:`CovarianceLearner`: an :class:`AdaptiveLearner` whose exploration is
   ε_d ~ N(0, Σ_d) per DOF, a full ``[p, p]`` covariance per DOF (block diagonal over DOFs), one
   draw held for the whole roll-out, re-estimated after every update from the learner's
   per-roll-out weights.
@@ -14,6 +16,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Any, ClassVar
 
@@ -22,12 +25,21 @@ from torch import Tensor
 
 from torchpi2.dmp import DMP
 from torchpi2.held import HeldParams
-from torchpi2.learners.base import Learner
-from torchpi2.learners.core import Exploration
+from torchpi2.learners.learner import TaskDefaults
+from torchpi2.learners.sampling import SamplingLearner
 
 INITIAL_STD = 300.0
 """The adaptive learners' one setting: their initial exploration std in θ units, the same for
 every task (``experiments/adaptive.py`` measures it on via-point, reach and the arm)."""
+ADAPTIVE_KNOBS: dict[str, tuple[Any, ...]] = {
+    "covariance_learning_rate": (1.0, 0.5, 0.2),
+    "relative_floor": (0.01, 1e-4, 0.0),
+    "min_std_fraction": (None, 1e-4),
+}
+"""The protocol's grid of the learners that adapt a covariance (PI²-CMA, PI^BB), the same on every
+task: the covariance learning rate λ (1 is Stulp & Sigaud's and dmpbbo's), the floor on every
+eigenvalue relative to the largest (0.01 is Stulp's ``lower_relative``) and an absolute floor on
+the std as a fraction of σ₀ (none in the paper); σ₀ stays their one initial std."""
 
 
 def weighted_covariance(samples: Tensor, weights: Tensor) -> Tensor:
@@ -105,23 +117,44 @@ def spectrum_metrics(variances: Tensor) -> dict[str, float]:
     }
 
 
-def check_adaptive(name: str, options: dict[str, Any]) -> dict[str, Any]:
-    """The base-class options of a learner that adapts its own exploration, checked: the
-    exploration must be ``"constant"`` (one draw per roll-out on every basis function) and
-    there is no annealing. Returns ``options`` with the exploration set and the noise std
-    defaulting to :data:`INITIAL_STD`."""
-    mode = options.get("exploration", "constant")
-    if mode != "constant":
-        raise ValueError(
-            f"{name} explores all basis functions with one draw per roll-out from its adapted "
-            f"covariance (exploration 'constant'), not {mode!r}"
-        )
-    if options.get("anneal_updates") is not None:
-        raise ValueError(f"{name} adapts its own exploration; it cannot be annealed")
-    return {"noise_std": INITIAL_STD, **options, "exploration": "constant"}
+class AdaptiveLearner(SamplingLearner):
+    """A sampling learner that adapts its own exploration: ``"constant"`` exploration (every
+    basis function, one draw per roll-out), no annealing, and its one initial std
+    :data:`INITIAL_STD` on every task (that it needs no tuning is what it is for).
+
+    Args:
+        dmp, theta, **kwargs: as :class:`~torchpi2.learners.sampling.SamplingLearner`; the noise
+            std defaults to :data:`INITIAL_STD`.
+    """
+
+    def __init__(self, dmp: DMP, theta: Tensor, **kwargs: Any) -> None:
+        mode = kwargs.get("exploration", "constant")
+        if mode != "constant":
+            raise ValueError(
+                f"{self.name} explores all basis functions with one draw per roll-out from its "
+                f"adapted covariance (exploration 'constant'), not {mode!r}"
+            )
+        if kwargs.get("anneal_updates") is not None:
+            raise ValueError(f"{self.name} adapts its own exploration; it cannot be annealed")
+        super().__init__(dmp, theta, **{"noise_std": INITIAL_STD, **kwargs, "exploration": mode})
+
+    @classmethod
+    def defaults(cls, task: TaskDefaults) -> dict[str, Any]:
+        """The sampling learners' defaults with :data:`INITIAL_STD` and constant exploration."""
+        return {**super().defaults(task), "noise_std": INITIAL_STD, "exploration": "constant"}
+
+    @classmethod
+    def search_space(cls, per_update: int) -> list[dict[str, Any]]:
+        """Its one initial std."""
+        del per_update
+        return [{"noise_std": INITIAL_STD}]
+
+    def held_constant(self, eps: Tensor) -> HeldParams:
+        """ε ``[R, K, d, p]`` held for the whole roll-out, in the compact form."""
+        return HeldParams(eps, None, self.sampler.segment, self.sampler.mask)
 
 
-class CovarianceLearner(Learner):
+class CovarianceLearner(AdaptiveLearner):
     """A learner exploring with ε_d ~ N(0, Σ_d) per DOF, held for the whole roll-out.
 
     Σ_d starts at σ_d² I (``noise_std``, the one setting to choose). After each update, from the
@@ -138,9 +171,8 @@ class CovarianceLearner(Learner):
     relative_floor=0``: exploration could then only shrink.
 
     Args:
-        dmp, theta, **kwargs: as :class:`~torchpi2.learners.base.Learner`; ``exploration`` must
-            be ``"constant"`` (all basis functions, one draw per roll-out) and there is no
-            annealing: the covariance adaptation sets the noise. A per-step std ``[T, d]`` (a task
+        dmp, theta, **kwargs: as :class:`AdaptiveLearner` (``"constant"`` exploration, no
+            annealing: the covariance adaptation sets the noise). A per-step std ``[T, d]`` (a task
             exploring in a time window, the dog) starts each DOF at its largest std.
         covariance_learning_rate: λ in [0, 1].
         relative_floor: lower bound on every eigenvalue of Σ_d relative to its largest, in
@@ -152,8 +184,6 @@ class CovarianceLearner(Learner):
             ``None``: adapt.
     """
 
-    default_exploration: ClassVar[str] = "constant"
-    default_noise_std: ClassVar[float | None] = INITIAL_STD
     min_rollouts: ClassVar[int] = 3
 
     def __init__(
@@ -179,7 +209,7 @@ class CovarianceLearner(Learner):
             raise ValueError(f"max std fraction must be at least 1, got {max_std_fraction}")
         if covariance_decay is not None and not 0.0 < covariance_decay < 1.0:
             raise ValueError(f"covariance decay must be in (0, 1), got {covariance_decay}")
-        super().__init__(dmp, theta, **check_adaptive(self.name, kwargs))
+        super().__init__(dmp, theta, **kwargs)
         if self.noise_std.dim() == 2:
             # A per-step std [T, d] (a task that explores only where it matters): one draw per
             # roll-out cannot follow a time window, so each DOF starts at its largest std; a
@@ -213,12 +243,18 @@ class CovarianceLearner(Learner):
         """``[d]`` root mean variance of each DOF's covariance, averaged over runs."""
         return torch.diagonal(self.covariance, dim1=-2, dim2=-1).mean(-1).sqrt().mean(0)
 
-    def ask(self, generator: torch.Generator) -> Exploration:
+    @classmethod
+    def search_space(cls, per_update: int) -> list[dict[str, Any]]:
+        """Its one initial std at every point of :data:`ADAPTIVE_KNOBS`."""
+        del per_update
+        return [
+            {"noise_std": INITIAL_STD, "options": tuple(zip(ADAPTIVE_KNOBS, values, strict=True))}
+            for values in itertools.product(*ADAPTIVE_KNOBS.values())
+        ]
+
+    def _draw(self, rollouts: int, generator: torch.Generator) -> HeldParams:
         """ε ~ N(0, Σ_d) per run, roll-out and DOF, the same at every time step."""
-        k = self.rollouts if self._kept is None else self.rollouts - self.reuse
-        eps = gaussian(self.factor, k, generator)  # [R, K, d, p]
-        noise = HeldParams(eps, None, self.sampler.segment, self.sampler.mask)  # held in time
-        return Exploration(noise.shift(self.theta[:, None]), noise)
+        return self.held_constant(gaussian(self.factor, rollouts, generator))  # [R, K, d, p]
 
     def adapt(self, noise: HeldParams, weights: Tensor) -> dict[str, float]:
         """Re-estimate Σ from the roll-outs of this update.

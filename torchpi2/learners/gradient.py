@@ -15,8 +15,17 @@ from torch import Tensor
 
 from torchpi2.dmp import DMP
 from torchpi2.held import HeldParams
-from torchpi2.learners.base import Learner
 from torchpi2.learners.core import UpdateError
+from torchpi2.learners.learner import TaskDefaults
+from torchpi2.learners.sampling import SamplingLearner
+
+NOISES = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+"""The protocol's noise std grid of the gradient learners: three decades, lower than PI²'s (they
+were tuned at 1-10)."""
+COARSE_RATES = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0)
+"""Their first learning-rate grid (10× steps), refined by :meth:`GradientLearner.refine_space`."""
+REFINE_STEPS = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
+"""Factors around the coarse winner's learning rate: 2× steps spanning 64×."""
 
 
 def optimal_baseline(score_sq: Tensor, returns: Tensor) -> Tensor:
@@ -35,15 +44,49 @@ def optimal_baseline(score_sq: Tensor, returns: Tensor) -> Tensor:
     return torch.where(den > 0, num / den.clamp_min(torch.finfo(den.dtype).tiny), mean)
 
 
-class GradientLearner(Learner):
+class GradientLearner(SamplingLearner):
     """A learner that steps against a gradient estimate: θ ← θ - α ĝ (costs are minimised).
 
     Args:
         learning_rate: α, in θ² per unit of cost (tuned per task, as in the paper).
-        **kwargs: see :class:`~torchpi2.learners.base.Learner`.
+        **kwargs: see :class:`~torchpi2.learners.sampling.SamplingLearner`.
     """
 
     supports_reuse: ClassVar[bool] = False
+    knobs: ClassVar[tuple[str, ...]] = ("learning_rate", "noise_std")
+
+    @classmethod
+    def defaults(cls, task: TaskDefaults) -> dict[str, Any]:
+        """The sampling learners' defaults; no default learning rate (it is tuned per task)."""
+        return {**super().defaults(task), "learning_rate": None}
+
+    @classmethod
+    def search_space(cls, per_update: int) -> list[dict[str, Any]]:
+        """The noise std on :data:`NOISES` × the learning rate on :data:`COARSE_RATES`, annealed
+        or not."""
+        del per_update
+        return [
+            {"noise_std": noise, "learning_rate": rate, "anneal": anneal}
+            for noise in NOISES
+            for rate in COARSE_RATES
+            for anneal in (False, True)
+        ]
+
+    @classmethod
+    def refine_space(cls, best: dict[str, Any]) -> list[dict[str, Any]]:
+        """The learning rate in 2× steps around ``best``'s (×1/8 … ×8), at its noise and the
+        neighbouring noises of :data:`NOISES`, annealed or not."""
+        if best.get("learning_rate") is None:
+            return []
+        noise = best["noise_std"]
+        i = NOISES.index(noise) if noise in NOISES else None
+        noises = [noise] if i is None else list(NOISES[max(0, i - 1) : i + 2])
+        return [
+            {**best, "noise_std": n, "learning_rate": best["learning_rate"] * f, "anneal": anneal}
+            for n in noises
+            for f in REFINE_STEPS
+            for anneal in (False, True)
+        ]
 
     def __init__(self, dmp: DMP, theta: Tensor, *, learning_rate: float = 1e-3, **kwargs: Any):
         if not (learning_rate > 0 and learning_rate < float("inf")):
@@ -97,7 +140,7 @@ class GradientLearner(Learner):
         Args:
             noise: exploration of the roll-outs, compact (dense ``[R, K, T, d, p]``).
             immediate: ``[R, K, T]`` their immediate costs r_t, control cost of θ + ε included
-                (:meth:`~torchpi2.learners.base.Learner.immediate_costs`); J = Σ_t r_t.
+                (:meth:`~torchpi2.learners.sampling.SamplingLearner.immediate_costs`); J = Σ_t r_t.
         """
 
     def _delta(

@@ -9,8 +9,8 @@ import torch
 from torch import Tensor
 
 from torchpi2.held import HeldParams
-from torchpi2.learners.base import Learner
 from torchpi2.learners.core import cost_to_go, projection_coefficients
+from torchpi2.learners.sampling import SamplingLearner
 
 H = 10.0
 """Sensitivity of the exponentiated cost, the paper's h (used in all its evaluations)."""
@@ -35,11 +35,15 @@ def path_integral_weights(cost_to_go: Tensor, h: float = H) -> Tensor:
     return torch.softmax(-h * scaled, dim=-2)
 
 
+def steps_to_go(n: int, like: Tensor) -> Tensor:
+    """``[n]`` N − i for the time steps i = 0 … N − 1, of ``like``'s dtype and device: the
+    weight of each step in the time averages of PI² (eq. 38) and PI²-CMA."""
+    return torch.arange(n, 0, -1, dtype=like.dtype, device=like.device)
+
+
 def time_weights(kernels: Tensor) -> Tensor:
     """``[T, p]`` (N - i) w_j,i / Σ_i (N - i) w_j,i, the weights of eq. 38 over time steps."""
-    n = kernels.shape[0]
-    remaining = torch.arange(n, 0, -1, dtype=kernels.dtype, device=kernels.device)  # N - i
-    weight = remaining[:, None] * kernels  # [T, p]
+    weight = steps_to_go(kernels.shape[0], kernels)[:, None] * kernels  # [T, p]
     return weight / weight.sum(0)
 
 
@@ -48,7 +52,7 @@ def weight_entropy(P: Tensor) -> float:
     return float(-(P * P.clamp_min(1e-300).log()).sum(1).mean())
 
 
-class PI2(Learner):
+class PI2(SamplingLearner):
     """PI² exactly as in Table 2, with optional roll-out reuse (Section 5.4).
 
     Per update, for every time step i: the cost-to-go of each roll-out

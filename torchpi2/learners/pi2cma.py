@@ -11,14 +11,14 @@ from torchpi2.dmp import DMP
 from torchpi2.held import HeldParams
 from torchpi2.learners.core import cost_to_go
 from torchpi2.learners.covariance import CovarianceLearner
-from torchpi2.learners.pi2 import PI2, H, path_integral_weights, weight_entropy
+from torchpi2.learners.pi2 import PI2, H, path_integral_weights, steps_to_go, weight_entropy
 
 VARIANTS = ("stulp2012", "pi2")
 
 
 def remaining_steps(n: int, like: Tensor) -> Tensor:
     """``[n]`` the temporal weights N − i / Σ_i (N − i) of Stulp & Sigaud's eqs. 16 and 19."""
-    remaining = torch.arange(n, 0, -1, dtype=like.dtype, device=like.device)  # N - i
+    remaining = steps_to_go(n, like)
     return remaining / remaining.sum()
 
 
@@ -68,9 +68,7 @@ class PI2CMA(CovarianceLearner, PI2):
             return delta, metrics
         c, P = self.probabilities(noise, costs)  # P [R, K, T]
         delta, metrics = self.mean_update(c, P)
-        n = P.shape[-1]
-        remaining = torch.arange(n, 0, -1, dtype=P.dtype, device=P.device)  # N - i
-        a = (remaining[:, None] * self.dmp.kernels).sqrt()  # [T, p]
+        a = (steps_to_go(P.shape[-1], P)[:, None] * self.dmp.kernels).sqrt()  # [T, p]
         A = torch.einsum("tj,tl,rkt->rkjl", a, a, P) / (a.mT @ a)  # [R, K, p, p]
         metrics.update(self.adapt(noise, A))
         return delta, metrics

@@ -9,14 +9,17 @@ import torch
 from torch import Tensor
 
 from torchpi2.dmp import DMP
-from torchpi2.learners.base import Learner
 from torchpi2.learners.core import UpdateError, cost_to_go, projection_coefficients
+from torchpi2.learners.learner import TaskDefaults
+from torchpi2.learners.sampling import SamplingLearner
 
+TEMPERATURES = (1e2, 1e3, 1e4)
+"""The protocol's grid of the via-point reward temperature λ in r̃ = exp(-r/λ)."""
 LogReward = Callable[[Tensor], Tensor]
 """``state costs q [..., T] -> log r̃ [..., T]``, log of a probability-like reward (-inf for 0)."""
 
 
-class PoWER(Learner):
+class PoWER(SamplingLearner):
     """δθ = (Σ_k Σ_i R̃_i,k W_i)⁻¹ Σ_k Σ_i R̃_i,k W_i ε_i,k, W_i = g_i g_iᵀ / g_iᵀ g_i.
 
     R̃_i = Σ_{j≥i} r̃_j is the reward-to-go of the task's transformed reward r̃ (e.g.
@@ -30,7 +33,29 @@ class PoWER(Learner):
     """
 
     name: ClassVar[str] = "power"
-    uses_log_reward: ClassVar[bool] = True
+
+    @classmethod
+    def unsuitable(cls, task: TaskDefaults) -> str | None:
+        if task.log_reward is None:
+            return (
+                "needs a task whose reward behaves like an improper probability (a task with "
+                f"log_reward, such as viapoint's exp(-r/λ)); task {task.name!r} defines none"
+            )
+        return None
+
+    @classmethod
+    def task_inputs(cls, task: Any) -> dict[str, Any]:
+        """The task's ``log_reward``."""
+        return {"log_reward": task.log_reward}
+
+    @classmethod
+    def search_space(cls, per_update: int) -> list[dict[str, Any]]:
+        """The sampling learners' grid, each point at every temperature of :data:`TEMPERATURES`."""
+        return [
+            {**point, "temperature": temperature}
+            for point in super().search_space(per_update)
+            for temperature in TEMPERATURES
+        ]
 
     def __init__(
         self,

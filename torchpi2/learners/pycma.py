@@ -12,9 +12,7 @@ from torch import Tensor
 
 from torchpi2.dmp import DMP
 from torchpi2.held import HeldParams
-from torchpi2.learners.base import Learner
-from torchpi2.learners.core import Exploration
-from torchpi2.learners.covariance import INITIAL_STD, check_adaptive
+from torchpi2.learners.covariance import AdaptiveLearner
 
 
 class NormalSource:
@@ -74,7 +72,7 @@ def import_cma() -> Any:
     return cma
 
 
-class PyCMA(Learner):
+class PyCMA(AdaptiveLearner):
     """CMA-ES by pycma itself, so that every task can be run against the reference
     implementation (compare :class:`~torchpi2.learners.CMAES`, torchpi2's batched version).
 
@@ -93,20 +91,18 @@ class PyCMA(Learner):
     no roll-out reuse.
 
     Args:
-        dmp, theta, **kwargs: as :class:`~torchpi2.learners.base.Learner` (``"constant"``
-            exploration, no annealing).
+        dmp, theta, **kwargs: as :class:`~torchpi2.learners.covariance.AdaptiveLearner`
+            (``"constant"`` exploration, no annealing).
         active: pycma's ``CMA_active`` (its default, True).
     """
 
     name: ClassVar[str] = "pycma"
     min_rollouts: ClassVar[int] = 4
     supports_reuse: ClassVar[bool] = False
-    default_exploration: ClassVar[str] = "constant"
-    default_noise_std: ClassVar[float | None] = INITIAL_STD
 
     def __init__(self, dmp: DMP, theta: Tensor, *, active: bool = True, **kwargs: Any) -> None:
         self.cma = import_cma()
-        super().__init__(dmp, theta, **check_adaptive(self.name, kwargs))
+        super().__init__(dmp, theta, **kwargs)
         std = self.noise_std.max(0).values if self.noise_std.dim() == 2 else self.noise_std
         self.noise_std = std
         self.explored = (std > 0).repeat_interleave(dmp.n_basis).nonzero()[:, 0]  # [n]
@@ -150,8 +146,8 @@ class PyCMA(Learner):
         var = var.to(self.theta.device).reshape(self.runs, self.dmp.dof, -1)
         return var.mean(-1).sqrt().mean(0)
 
-    def ask(self, generator: torch.Generator) -> Exploration:
-        """λ samples of each run's strategy, held for the whole roll-out.
+    def _draw(self, rollouts: int, generator: torch.Generator) -> HeldParams:
+        """λ = ``rollouts`` samples of each run's strategy, held for the whole roll-out.
 
         pycma's ``ask`` and ``tell`` change a strategy in place: the update works on a copy
         (pickled as for a checkpoint), so the strategies of the state before it stay intact and
@@ -162,13 +158,11 @@ class PyCMA(Learner):
         x = np.stack([np.asarray(es.ask()) for es in self.strategies])  # [R, λ, n]
         flat = self.theta.reshape(self.runs, -1)
         eps = torch.zeros(
-            (self.runs, self.rollouts, flat.shape[-1]), dtype=flat.dtype, device=flat.device
+            (self.runs, rollouts, flat.shape[-1]), dtype=flat.dtype, device=flat.device
         )
         x_t = torch.as_tensor(x, dtype=flat.dtype, device=flat.device)
         eps[..., self.explored] = x_t - flat[:, None, self.explored]
-        eps = eps.reshape(self.runs, self.rollouts, self.dmp.dof, self.dmp.n_basis)
-        noise = HeldParams(eps, None, self.sampler.segment, self.sampler.mask)
-        return Exploration(noise.shift(self.theta[:, None]), noise)
+        return self.held_constant(eps.reshape(self.runs, rollouts, self.dmp.dof, -1))
 
     def _delta(
         self, noise: HeldParams, costs: Tensor, immediate: Tensor

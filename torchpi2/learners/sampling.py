@@ -1,13 +1,13 @@
-"""The ask/tell ``Learner`` base class shared by PI² and the comparison learners.
+"""The sampling learner: ask → roll out → tell (:class:`SamplingLearner`).
 
 Shapes used throughout: ``R`` independent runs (seeds) learned at once, ``K`` roll-outs per update,
 ``T`` time steps, ``d`` DOFs, ``p`` basis functions per DOF.
 
-A learner sees only the DMP set (for its basis functions), parameter tensors and costs. The
-objective it optimises is a callable ``objective(params[R, K, T or 1, d, p]) -> q[R, K, T]`` giving
-the state-dependent cost of each time step, with the terminal cost φ added to the last step. The
-control cost ½ Σ_d r_d θ_dᵀθ_d per time step is added here, from ``control_weight`` ``r`` ``[d]``,
-so every learner sees the same total cost
+A sampling learner sees only the DMP set (for its basis functions), parameter tensors and costs.
+The objective it optimises is a callable ``objective(params[R, K, T or 1, d, p]) -> q[R, K, T]``
+giving the state-dependent cost of each time step, with the terminal cost φ added to the last
+step. The control cost ½ Σ_d r_d θ_dᵀθ_d per time step is added here, from ``control_weight``
+``r`` ``[d]``, so every learner sees the same total cost
 
     J = Σ_t q_t + Σ_t ½ Σ_d r_d θ_dᵀ θ_d .
 """
@@ -15,8 +15,9 @@ so every learner sees the same total cost
 from __future__ import annotations
 
 import math
+import time
 import weakref
-from abc import ABC, abstractmethod
+from abc import abstractmethod
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
@@ -31,39 +32,24 @@ from torchpi2.learners.core import (
     Objective,
     UpdateError,
     _integer,
-    control_cost,
+    check_count,
+    check_tensor,
     explored_mean,
 )
 from torchpi2.learners.exploration import NoiseSampler
-from torchpi2.learners.loop import LearningLoop
+from torchpi2.learners.learner import Learner, Step, TaskDefaults
+
+NOISES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
+"""The protocol's noise std grid of PI² and PoWER (θ units): three decades in 1-2-5 steps."""
 
 
-def _tensor(value: Any, name: str, shape: tuple[int | None, ...]) -> Tensor:
-    """``value`` if it is a tensor of ``shape`` (``None``: any size there), else ``ValueError``."""
-    if not isinstance(value, Tensor):
-        raise ValueError(f"checkpoint {name} is not a tensor, got {type(value).__name__}")
-    fits = value.dim() == len(shape) and all(
-        n is None or n == m for n, m in zip(shape, value.shape, strict=True)
-    )
-    if not fits:
-        want = ", ".join("*" if n is None else str(n) for n in shape)
-        raise ValueError(f"checkpoint {name} is {list(value.shape)}, this run needs [{want}]")
-    return value
+class SamplingLearner(Learner):
+    """Ask/tell optimiser of DMP shape parameters θ ``[R, d, p]`` from sampled roll-outs.
 
-
-def _count(value: Any, name: str) -> int:
-    """``value`` if it is an integer >= 0, else ``ValueError`` naming it."""
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ValueError(f"checkpoint {name} must be an integer >= 0, got {value!r}")
-    return value
-
-
-class Learner(LearningLoop, ABC):
-    """Ask/tell optimiser of DMP shape parameters θ ``[R, d, p]``.
-
-    Subclasses implement :meth:`_delta` (one update from noise and costs). The base class owns
-    exploration, cost bookkeeping, roll-out reuse, the noiseless evaluation, the learning loop,
-    metrics and checkpoints.
+    Subclasses implement :meth:`_delta` (one update from noise and costs); those that sample
+    from their own distribution also :meth:`_draw`. This class owns exploration, cost
+    bookkeeping and roll-out reuse; :class:`~torchpi2.learners.learner.Learner` the loop, the
+    noiseless evaluation, metrics and checkpoints.
 
     Args:
         dmp: the DMP set (its basis functions and time steps).
@@ -82,18 +68,12 @@ class Learner(LearningLoop, ABC):
             first update only ``rollouts - reuse`` new roll-outs are run per update.
     """
 
-    name: ClassVar[str] = "learner"
     min_rollouts: ClassVar[int] = 2
+    """Fewest roll-outs per update (see :meth:`required_rollouts`)."""
     supports_reuse: ClassVar[bool] = True
-    uses_log_reward: ClassVar[bool] = False
-    """True for learners that need the task's probability-like reward (``log_reward=``)."""
-    default_exploration: ClassVar[str] = "active"
-    """The exploration mode ``train.py`` uses when none is given."""
-    default_noise_std: ClassVar[float | None] = None
-    """Exploration std ``train.py`` uses for every task when none is given and none is tuned
-    (None: the task's)."""
-    differentiates: ClassVar[bool] = False
-    """True for learners that differentiate the objective (they need a differentiable task)."""
+    """Whether the update is off-policy, so that reused roll-outs are valid."""
+    knobs: ClassVar[tuple[str, ...]] = ("noise_std",)
+    """The knobs whose grid the protocol extends past an edge, the robustness curve's first."""
 
     def __init__(
         self,
@@ -108,17 +88,8 @@ class Learner(LearningLoop, ABC):
         anneal_min: float = 0.1,
         reuse: int = 0,
     ) -> None:
+        super().__init__(dmp, theta, control_weight=control_weight)
         kw = {"dtype": dmp.dtype, "device": dmp.device}
-        theta = torch.as_tensor(theta, **kw)
-        if theta.dim() == 2:
-            theta = theta.unsqueeze(0)
-        if theta.dim() != 3 or theta.shape[1:] != (dmp.dof, dmp.n_basis) or not len(theta):
-            raise ValueError(
-                f"theta must be [d={dmp.dof}, p={dmp.n_basis}] or [R, d, p] with R >= 1, "
-                f"got {tuple(theta.shape)}"
-            )
-        if not bool(torch.isfinite(theta).all()):
-            raise ValueError("theta must be finite")
         rollouts, reuse = _integer("rollouts", rollouts), _integer("reuse", reuse)
         std = torch.as_tensor(noise_std, **kw)
         if std.dim() == 2:
@@ -151,18 +122,10 @@ class Learner(LearningLoop, ABC):
             raise ValueError(f"anneal_updates must be at least 1, got {anneal_updates}")
         if not 0 < anneal_min <= 1:
             raise ValueError(f"anneal_min must be in (0, 1], got {anneal_min}")
-        weight = torch.as_tensor(control_weight, **kw).expand(dmp.dof).clone()
-        if not bool(torch.isfinite(weight).all()) or bool((weight < 0).any()):
-            raise ValueError(f"control weight must be finite and >= 0, got {control_weight}")
-        self.dmp = dmp
-        self.theta = theta.clone()
         self.rollouts, self.reuse = int(rollouts), int(reuse)
-        self.noise_std, self.control_weight = std, weight
+        self.noise_std = std
         self.anneal_updates, self.anneal_min = anneal_updates, float(anneal_min)
         self.sampler = NoiseSampler(dmp, exploration)
-        self.updates = 0
-        self.total_rollouts = 0
-        """Roll-outs run per run so far (reused ones are not run again)."""
         self._kept: tuple[HeldParams, Tensor] | None = None  # (params, q [R, k, T])
         self._last_told: weakref.ref[Exploration] | None = None
 
@@ -171,11 +134,33 @@ class Learner(LearningLoop, ABC):
         del dmp
         return self.min_rollouts, ""
 
-    # ----------------------------------------------------------------- ask / tell
+    # ------------------------------------------------------------ declarations
 
-    @property
-    def runs(self) -> int:
-        return self.theta.shape[0]
+    @classmethod
+    def defaults(cls, task: TaskDefaults) -> dict[str, Any]:
+        """The task's roll-outs, noise std and reuse (none if :attr:`supports_reuse` is false),
+        the paper's active exploration, no annealing."""
+        return {
+            "rollouts": task.default_rollouts,
+            "noise_std": task.default_noise_std,
+            "exploration": "active",
+            "anneal": False,
+            "reuse": task.default_reuse if cls.supports_reuse else 0,
+        }
+
+    @classmethod
+    def search_space(cls, per_update: int) -> list[dict[str, Any]]:
+        """The noise std on :data:`NOISES`, annealing on/off and, if the learner can reuse,
+        k ∈ {0, K/3, K/2} kept roll-outs."""
+        reuses = sorted({0, per_update // 3, per_update // 2}) if cls.supports_reuse else [0]
+        return [
+            {"noise_std": noise, "anneal": anneal, "reuse": reuse}
+            for noise in NOISES
+            for anneal in (False, True)
+            for reuse in reuses
+        ]
+
+    # ----------------------------------------------------------------- ask / tell
 
     def current_std(self) -> Tensor:
         """``[d]`` (or ``[T, d]``) exploration std of the next update (after annealing)."""
@@ -187,8 +172,23 @@ class Learner(LearningLoop, ABC):
     def ask(self, generator: torch.Generator) -> Exploration:
         """Draw the new roll-outs of the next update: ``K`` at first, ``K - reuse`` after."""
         k = self.rollouts if self._kept is None else self.rollouts - self.reuse
-        noise = self.sampler.sample((self.runs, k), self.current_std(), generator)
+        noise = self._draw(k, generator)
         return Exploration(noise.shift(self.theta[:, None]), noise)
+
+    def _draw(self, rollouts: int, generator: torch.Generator) -> HeldParams:
+        """The exploration noise ε of ``rollouts`` new roll-outs per run, compact (dense
+        ``[R, K, T, d, p]``): the sampler's, at :meth:`current_std`."""
+        return self.sampler.sample((self.runs, rollouts), self.current_std(), generator)
+
+    def _step(self, objective: Objective, generator: torch.Generator) -> Step:
+        """ask → roll out and cost → tell."""
+        exploration = self.ask(generator)
+        start = time.perf_counter()
+        costs = objective(exploration.params_for(objective))
+        seconds = time.perf_counter() - start
+        metrics = self.tell(exploration, costs)
+        runs, rollouts = exploration.held_noise.batch_shape[:2]
+        return Step(metrics, runs * rollouts, seconds)
 
     def tell(self, exploration: Exploration, costs: Tensor) -> dict[str, float]:
         """Update θ from the costs of the asked roll-outs.
@@ -313,17 +313,6 @@ class Learner(LearningLoop, ABC):
         sq = noise.shift(self.theta[:, None]).square_norm()  # [R, K, T or 1, d]
         return costs + 0.5 * (sq * self.control_weight).sum(-1)
 
-    def evaluate(self, objective: Objective) -> Tensor:
-        """``[R]`` total cost J of the noiseless roll-out of the current θ."""
-        return self.noiseless_cost(objective, self.theta)
-
-    def noiseless_cost(self, objective: Objective, theta: Tensor) -> Tensor:
-        """``[R]`` total cost J(θ) = Σ_t q_t + T · ½ Σ_d r_d θ_dᵀθ_d of θ ``[R, d, p]`` (q from
-        the objective's ``expected_cost`` where it has one: a task with dynamics noise)."""
-        q = getattr(objective, "expected_cost", objective)(theta[:, None, None])  # [R, 1, T]
-        control = control_cost(theta, self.control_weight) * self.dmp.n_steps
-        return q.sum(-1)[:, 0] + control
-
     # ------------------------------------------------------------ checkpoints
 
     def hparams(self) -> dict[str, float | int | str]:
@@ -339,47 +328,36 @@ class Learner(LearningLoop, ABC):
         }
 
     def state_dict(self) -> dict[str, Any]:
-        """Everything needed to continue learning identically (tensors and numbers)."""
-        state: dict[str, Any] = {
-            "name": self.name,
-            "theta": self.theta.clone(),
-            "updates": self.updates,
-            "total_rollouts": self.total_rollouts,
+        """The loop base's state, the annealing horizon and the kept roll-outs."""
+        return {
+            **super().state_dict(),
             "anneal_updates": self.anneal_updates,
             "kept": None if self._kept is None else self._kept_state(),
         }
-        state.update(self._extra_state())
-        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore :meth:`state_dict`; checks the learner, every field's type, every tensor's
-        shape and θ's finiteness, and changes nothing if one does not fit (``ValueError``)."""
-        if not isinstance(state, dict):
-            raise ValueError(f"learner state must be a dict, got {type(state).__name__}")
-        if state.get("name") != self.name:
-            raise ValueError(f"checkpoint is for learner {state.get('name')!r}, not {self.name!r}")
-        theta = _tensor(state.get("theta"), "theta", tuple(self.theta.shape))
-        if not bool(torch.isfinite(theta).all()):
-            raise ValueError("checkpoint theta is not finite")
-        updates, rollouts = (_count(state.get(key), key) for key in ("updates", "total_rollouts"))
-        anneal = state.get("anneal_updates", self.anneal_updates)
-        if anneal is not None and (_count(anneal, "anneal_updates") < 1):
-            raise ValueError(f"checkpoint anneal_updates must be at least 1, got {anneal}")
-        kept = state.get("kept")
-        if (kept is None) != (self.reuse == 0 or updates == 0):
-            raise ValueError(
-                f"checkpoint kept roll-outs {'missing' if kept is None else 'given'} for a "
-                f"learner with reuse {self.reuse} after {updates} updates"
-            )
+        """Restore :meth:`state_dict` (see :meth:`Learner.load_state_dict`); also checks the
+        annealing horizon and the kept roll-outs against this learner's reuse."""
         before = self._snapshot()
+        super().load_state_dict(state)
         try:
-            self.theta = theta.to(self.theta).clone()
-            self.updates, self.total_rollouts, self.anneal_updates = updates, rollouts, anneal
-            self._kept = None if kept is None else self._load_kept(kept)
-            self._load_extra_state(state)
-        except (KeyError, TypeError, ValueError, RuntimeError, IndexError) as err:
+            anneal = state.get("anneal_updates", before["anneal_updates"])
+            if anneal is not None and (check_count(anneal, "anneal_updates") < 1):
+                raise ValueError(f"checkpoint anneal_updates must be at least 1, got {anneal}")
+            kept = state.get("kept")
+            if (kept is None) != (self.reuse == 0 or self.updates == 0):
+                raise ValueError(
+                    f"checkpoint kept roll-outs {'missing' if kept is None else 'given'} for a "
+                    f"learner with reuse {self.reuse} after {self.updates} updates"
+                )
+            self.anneal_updates = anneal
+            try:
+                self._kept = None if kept is None else self._load_kept(kept)
+            except (TypeError, ValueError, RuntimeError, IndexError) as err:
+                raise ValueError(f"checkpoint learner state does not fit: {err}") from None
+        except ValueError:
             self._restore(before)
-            raise ValueError(f"checkpoint learner state does not fit: {err}") from None
+            raise
 
     def _kept_state(self) -> tuple[Tensor, Tensor | None, Tensor]:
         """The kept roll-outs as tensors: (base, held or ``None``, q) of their parameters."""
@@ -393,11 +371,11 @@ class Learner(LearningLoop, ABC):
         if not isinstance(kept, list | tuple) or len(kept) != 3:
             raise ValueError("checkpoint's kept roll-outs are not (base, held, costs)")
         (R, d, p), k, T = self.theta.shape, self.reuse, self.dmp.n_steps
-        base = _tensor(kept[0], "kept base", (R, k, d, p))
-        q = _tensor(kept[2], "kept costs", (R, k, T))
+        base = check_tensor(kept[0], "kept base", (R, k, d, p))
+        q = check_tensor(kept[2], "kept costs", (R, k, T))
         held, segment = kept[1], self.sampler.segment
         if held is not None:
-            held = _tensor(held, "kept held noise", (R, k, None, d, None))
+            held = check_tensor(held, "kept held noise", (R, k, None, d, None))
             draws = {self.sampler.n_draws: self.sampler.segment, T: self.sampler.steps}
             if held.shape[2] not in draws or held.shape[-1] not in (1, p):
                 raise ValueError(f"checkpoint kept held noise is {list(held.shape)}")
@@ -409,11 +387,3 @@ class Learner(LearningLoop, ABC):
         base, q = base.to(self.theta), q.to(self.theta)
         held = None if held is None else held.to(self.theta)
         return HeldParams(base, held, segment, self.sampler.mask), q
-
-    def _extra_state(self) -> dict[str, Any]:
-        """Learner-specific state to checkpoint (override with :meth:`_load_extra_state`)."""
-        return {}
-
-    def _load_extra_state(self, state: dict[str, Any]) -> None:
-        """Restore what :meth:`_extra_state` saved (nothing by default)."""
-        del state
