@@ -78,8 +78,8 @@ class Candidate(Dog):
             self.nose_start = float(self.sim.initial_nose_pos[0])
         if keyframes:
             d = self.dmp
-            self.seed = seed_behaviour(d.duration, d.dt, d.n_basis, *keyframes)
-            self.dmp = seed_dmp(self.seed.joint_positions[-1], d.duration, d.dt, d.n_basis)
+            self.seed_jump = seed_behaviour(d.duration, d.dt, d.n_basis, *keyframes)
+            self.dmp = seed_dmp(self.seed_jump.joint_positions[-1], d.duration, d.dt, d.n_basis)
 
     def exploration_std(self, noise: float) -> float | torch.Tensor:
         if self.window is None and self.joints is None and not self.inverse_phase:

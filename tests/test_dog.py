@@ -100,7 +100,7 @@ def test_seed_ik_matches_targets_and_the_closed_form(feet_chain):
 
 
 def test_dmp_fit_of_the_seed(task):
-    seed = task.seed
+    seed = task.seed_jump
     assert seed is seed_behaviour()  # computed once per process
     err = (seed.fit.position - seed.joint_positions).abs()
     # Measured: RMS 0.025 rad, worst 0.245 rad (hind knee at the push, where it straightens).

@@ -132,7 +132,7 @@ def test_every_learner_runs(learner: str) -> None:
     rate = {"reinforce": 1e-3, "gpomdp": 1e-3, "enac": 0.1}.get(learner)
     job = build(tiny_config(learner=learner, updates=2, rollouts=12, learning_rate=rate))
     history = job.learn()
-    assert history.failure is None and len(history.cost) == 3
+    assert history.failure is None and len(history.noiseless) == 3
     assert torch.isfinite(history.costs).all()
     job.task.close()
 

@@ -116,7 +116,7 @@ def test_interrupted_run_resumes_to_the_same_theta(tmp_path):
         (["--resume", "missing.pt"], "checkpoint 'missing.pt' not found"),
         (["--task", "reach", "--dof", "3"], "task 'reach' does not take --dof"),
         (["--fisher", "full"], "learner 'pi2' does not take --fisher"),
-        (["--task", "reach", "--learner", "power"], "power needs a task whose reward"),
+        (["--task", "reach", "--learner", "power"], "'power' needs a task whose reward"),
         (["--task", "dog", "--learner", "gpomdp"], "no tuned learning rate for gpomdp on dog"),
         (["--learner", "enac", "--rollouts", "5"], "enac needs at least 11 roll-outs"),
         (["--dtype", "float16"], "invalid choice: 'float16'"),

@@ -112,8 +112,8 @@ TUNED_DEFAULT = "default: the tuned settings (torchpi2/settings.json) of the lea
 class TrainConfig:
     """Settings of one training job; every field except the two dicts is a ``train.py`` flag."""
 
-    task: str = option("viapoint", "task of Section 5", choices=tuple(TASKS))
-    learner: str = option("pi2", "learning algorithm", choices=tuple(LEARNERS))
+    task: str = option("viapoint", "task of Section 5", choices=TASKS)
+    learner: str = option("pi2", "learning algorithm", choices=LEARNERS)
     updates: int | None = option(
         None,
         f"parameter updates, the total when resuming; {TUNED_DEFAULT} (the protocol's roll-out "

@@ -64,7 +64,8 @@ def significant(mean: float, std: float) -> str:
 
 
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
-    """Lines of a markdown table."""
+    """Lines of a markdown table (three lines of code: ``tabulate``, or pandas' ``to_markdown``
+    which needs it, would add a dependency for no gain)."""
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     return lines

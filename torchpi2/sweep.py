@@ -118,7 +118,7 @@ def run_trial(config: TrainConfig, report: Report | None = None) -> TrialResult:
         history = job.learner.start_history(job.task)
         callbacks = []
         if report is not None:
-            report(0, 0, history.cost[0])
+            report(0, 0, history.noiseless[0])
             callbacks.append(_Reporter(report))
         history = job.learn(callbacks=callbacks, history=history)
     except Exception as err:  # a trial that cannot run is a result, not the end of a sweep

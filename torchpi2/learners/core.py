@@ -121,31 +121,32 @@ class History:
     """What a learning run produced: one entry per update, the initial θ first.
 
     Attributes:
-        cost: noiseless total cost J per run after each update, ``[R]`` tensors.
+        noiseless: noiseless total cost J per run after each update, ``[R]`` tensors
+            (:attr:`costs` stacks them).
         total_rollouts: roll-outs run per run after each update (0 first).
         wall_time_s: seconds spent in updates (ask, roll-outs, tell, noiseless evaluation).
         failure: why the loop stopped early (a failed update), else ``None``.
     """
 
-    cost: list[Tensor] = field(default_factory=list)
+    noiseless: list[Tensor] = field(default_factory=list)
     total_rollouts: list[int] = field(default_factory=list)
     wall_time_s: float = 0.0
     failure: str | None = None
 
     def record(self, cost: Tensor, total_rollouts: int) -> None:
         """Append one entry: the noiseless cost ``[R]`` and the roll-outs so far."""
-        self.cost.append(cost.detach())
+        self.noiseless.append(cost.detach())
         self.total_rollouts.append(int(total_rollouts))
 
     @property
     def costs(self) -> Tensor:
         """``[U + 1, R]`` noiseless cost per entry and run."""
-        return torch.stack(self.cost)
+        return torch.stack(self.noiseless)
 
     def state_dict(self) -> dict[str, Any]:
         """Tensors, numbers and strings only (for checkpoints)."""
         return {
-            "cost": self.costs.cpu() if self.cost else None,
+            "cost": self.costs.cpu() if self.noiseless else None,
             "total_rollouts": list(self.total_rollouts),
             "wall_time_s": self.wall_time_s,
             "failure": self.failure,

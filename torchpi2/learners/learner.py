@@ -256,9 +256,9 @@ class Learner(ABC):
         """
         if updates < 1:
             raise ValueError(f"updates must be at least 1, got {updates}")
-        if history is None or not history.cost:
+        if history is None or not history.noiseless:
             history = self.start_history(objective)
-        first, entries = self.updates, len(history.cost)
+        first, entries = self.updates, len(history.noiseless)
         try:
             for _ in range(updates):
                 for callback in callbacks:
@@ -276,7 +276,7 @@ class Learner(ABC):
                     break
         finally:
             # An interrupt inside an update can leave θ updated but its evaluation unrecorded.
-            if len(history.cost) < entries + self.updates - first:
+            if len(history.noiseless) < entries + self.updates - first:
                 history.record(self.evaluate(objective), self.total_rollouts)
         return history
 

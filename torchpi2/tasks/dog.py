@@ -166,9 +166,9 @@ class Dog(Task):
             self.sim.close()
             raise
         self.hold_steps = round(hold / dt)
-        self.seed = seed_behaviour(duration, dt, n_basis)
+        self.seed_jump = seed_behaviour(duration, dt, n_basis)
         self.dmp = seed_dmp(
-            self.seed.joint_positions[-1], duration, dt, n_basis, dtype=dtype, device=device
+            self.seed_jump.joint_positions[-1], duration, dt, n_basis, dtype=dtype, device=device
         )
         self.control_weight = theta_weight(0.5 * a2, self.dmp.dof, dtype, self.dmp.device)
         self.nose_start = float(self.sim.initial_nose_pos[0])
@@ -176,7 +176,7 @@ class Dog(Task):
 
     def initial_theta(self) -> Tensor:
         """``[12, p]`` the DMP fit of the seed jump."""
-        return self.seed.theta.to(self.dmp.device, self.dmp.dtype, copy=True)
+        return self.seed_jump.theta.to(self.dmp.device, self.dmp.dtype, copy=True)
 
     def exploration_std(self, noise_std: float) -> Tensor:
         """``[T, 12]`` exploration std: ``noise_std`` on :data:`EXPLORED_JOINTS` during
@@ -227,7 +227,7 @@ class Dog(Task):
 
     # ---------------------------------------------------------------- outcome
 
-    def chain(self, frames: Sequence[str]) -> KinematicChain:
+    def frame_chain(self, frames: Sequence[str]) -> KinematicChain:
         """A float64 CPU chain of the quadruped for ``frames`` (cached)."""
         key = ",".join(frames)
         if key not in self._chains:
@@ -237,7 +237,7 @@ class Dog(Task):
     def world_points(self, state: Mapping[str, Tensor], frames: Sequence[str]) -> Tensor:
         """World positions ``[..., F, 3]`` of links for simulated states ``state`` (any
         leading shape ``[...]`` of ``joint_pos``, ``torso_pos`` and ``torso_quat``)."""
-        local = self.chain(frames).positions(state["joint_pos"])
+        local = self.frame_chain(frames).positions(state["joint_pos"])
         quat = state["torso_quat"][..., None, :].expand(*local.shape[:-1], 4)
         return state["torso_pos"][..., None, :] + quat_rotate(quat, local)
 
