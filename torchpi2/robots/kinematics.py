@@ -3,7 +3,10 @@
 * :class:`KinematicChain` gives the positions of chosen links for joint configurations of any
   batch shape ``[..., dof]``, differentiably, plus their analytic Jacobian.
 * :func:`quat_rotate` and :func:`quat_to_rpy` turn base orientations (unit quaternions) into
-  rotations and roll-pitch-yaw angles.
+  rotations and roll-pitch-yaw angles. pytorch-kinematics' ``transforms.quaternion_apply`` and
+  ``matrix_to_euler_angles`` compute the same to 1e-15, but not bit for bit, and the dog's contact
+  dynamics amplify that: one run's cost after 100 trials moved by 0.2 %. These keep the dog's
+  reproduction identical.
 * :func:`planar_positions` is the closed form of the planar arms of
   :func:`torchpi2.robots.planar_arm.planar_arm_urdf`, a fast reference.
 
