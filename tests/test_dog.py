@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 import torch
 from conftest import pi2_for
+from stand import stand_foot_positions
 
 from torchpi2 import TASKS
 from torchpi2.robots import KinematicChain, inverse_kinematics, quadruped
@@ -55,7 +56,7 @@ def test_seed_targets_start_in_the_stand_pose_and_stay_reachable():
     times = torch.arange(101, dtype=torch.float64) * 0.01
     feet = seed_foot_targets(times)
     assert feet.shape == (101, 4, 3)
-    expected = torch.tensor(quadruped.stand_foot_positions(), dtype=torch.float64)
+    expected = torch.tensor(stand_foot_positions(), dtype=torch.float64)
     torch.testing.assert_close(feet[0], expected, atol=1e-12, rtol=0)
     # Keyframes hold where they say (front crouch at 0.35 s, hind tuck at 0.58 s), left = right.
     hip_x = quadruped.HIP_X

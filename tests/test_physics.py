@@ -13,6 +13,7 @@ import pytest
 import pytorch_kinematics as pk
 import torch
 import yourdfpy
+from stand import stand_controls, stand_foot_positions
 
 from torchpi2.robots import physics, quadruped
 
@@ -50,7 +51,7 @@ def test_stand_pose_fk_puts_feet_below_hips():
     th = torch.tensor([quadruped.STAND_POSE], dtype=torch.float64)
     frames = chain.forward_kinematics(th)
     feet = torch.stack([frames[f].get_matrix()[0, :3, 3] for f in quadruped.FOOT_LINKS])
-    expected = torch.tensor(quadruped.stand_foot_positions(), dtype=torch.float64)
+    expected = torch.tensor(stand_foot_positions(), dtype=torch.float64)
     torch.testing.assert_close(feet, expected, atol=1e-6, rtol=0)
     # Symmetric: left/right mirror in y, front/hind mirror in x, all at one height.
     torch.testing.assert_close(feet[0, 1], -feet[1, 1])
@@ -91,12 +92,12 @@ def test_model_compiles_with_actuators_and_terrain():
 
 def test_stand_rollout_keeps_standing(sim):
     z0 = sim.initial_state[1 + 2]
-    out = sim.rollout(sim.stand_controls(T=50, batch=2), control_dt=0.01)
+    out = sim.rollout(stand_controls(T=50, batch=2), control_dt=0.01)
     z = out["torso_pos"][..., 2]
     assert (z - z0).abs().max() < 0.01
     assert (z - quadruped.STAND_HEIGHT).abs().max() < 0.03
     assert out["torso_rpy"].abs().max() < 0.05
-    torch.testing.assert_close(out["joint_pos"], sim.stand_controls(50, 2), atol=0.05, rtol=0)
+    torch.testing.assert_close(out["joint_pos"], stand_controls(50, 2), atol=0.05, rtol=0)
     # Front feet rest a few cm behind the gap edge at x = 0: nose just behind it.
     assert -0.1 < out["nose_pos"][0, -1, 0] < 0.0
 
@@ -104,7 +105,7 @@ def test_stand_rollout_keeps_standing(sim):
 def test_outputs_shapes_and_determinism(sim):
     gen = torch.Generator().manual_seed(0)
     B, T = 3, 20
-    q = sim.stand_controls(T, B) + 0.2 * torch.randn(B, T, 12, generator=gen, dtype=torch.float64)
+    q = stand_controls(T, B) + 0.2 * torch.randn(B, T, 12, generator=gen, dtype=torch.float64)
     a = sim.rollout(q, control_dt=0.01)
     c = sim.rollout(q, control_dt=0.01)
     shapes = {
@@ -129,7 +130,7 @@ def test_outputs_shapes_and_determinism(sim):
 
 
 def test_nose_matches_mujoco_site(sim):
-    q = sim.stand_controls(10, 1)
+    q = stand_controls(10, 1)
     q[:, :, 1::3] += 0.3
     out = sim.rollout(q, control_dt=0.01)
     data = mujoco.MjData(sim.model)
@@ -148,7 +149,7 @@ def test_bad_input_shape_raises(sim, shape):
 
 
 def test_bad_control_dt_and_values_raise(sim):
-    q = sim.stand_controls(5, 1)
+    q = stand_controls(5, 1)
     with pytest.raises(ValueError, match="multiple"):
         sim.rollout(q, control_dt=0.003)
     q[0, 2, 3] = float("nan")
@@ -164,18 +165,18 @@ def test_robot_collides_only_with_terrain_and_falls_into_the_gap():
     assert (model.geom_contype[robot] == 1).all() and (model.geom_conaffinity[robot] == 0).all()
     assert (model.geom_contype[~robot] == 0).all() and (model.geom_conaffinity[~robot] == 1).all()
     with physics.QuadrupedSim(model, settle_time=0.0, nthread=1) as s:
-        out = s.rollout(s.stand_controls(T=50), control_dt=0.01)
+        out = s.rollout(stand_controls(T=50), control_dt=0.01)
     assert out["torso_pos"][0, -1, 2] < -0.1
 
 
 def test_initial_state_is_at_rest_in_the_stand_pose(sim):
     torch.testing.assert_close(
-        sim.initial_joint_pos,
+        torch.from_numpy(sim.initial_state[sim._qpos0 + sim._joint_qpos]),
         torch.tensor(quadruped.STAND_POSE, dtype=torch.float64),
         atol=0.02,
         rtol=0,
     )
-    out = sim.rollout(sim.stand_controls(T=1), control_dt=0.01)
+    out = sim.rollout(stand_controls(T=1), control_dt=0.01)
     assert (out["nose_pos"][0, 0] - sim.initial_nose_pos).abs().max() < 1e-3
 
 

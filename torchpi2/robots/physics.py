@@ -326,19 +326,8 @@ class QuadrupedSim:
         }
 
     @property
-    def initial_joint_pos(self) -> torch.Tensor:
-        """Joint angles of :attr:`initial_state`, ``[12]`` [rad], float64."""
-        qpos = self.initial_state[self._qpos0 : self._qpos0 + self.model.nq]
-        return torch.from_numpy(qpos[self._joint_qpos].copy())
-
-    @property
     def initial_nose_pos(self) -> torch.Tensor:
         """World position of the nose in :attr:`initial_state`, ``[3]`` [m], float64."""
         qpos = torch.from_numpy(self.initial_state[self._qpos0 : self._qpos0 + 7].copy())
         nose_local = torch.tensor([qd.NOSE_X, 0.0, 0.0], dtype=torch.float64)
         return qpos[:3] + quat_rotate(qpos[3:7], nose_local)
-
-    def stand_controls(self, T: int, batch: int = 1) -> torch.Tensor:
-        """The stand pose repeated: ``[batch, T, 12]`` float64 [rad]."""
-        pose = torch.tensor(qd.STAND_POSE, dtype=torch.float64)
-        return pose.expand(batch, T, -1).clone()

@@ -103,15 +103,6 @@ def leg_signs(leg: str) -> tuple[float, float]:
     return sx, sy
 
 
-def stand_foot_positions() -> tuple[tuple[float, float, float], ...]:
-    """Foot-sphere centres in the torso frame in the stand pose [m], in :data:`LEG_NAMES` order."""
-    out = []
-    for leg in LEG_NAMES:
-        sx, sy = leg_signs(leg)
-        out.append((sx * HIP_X, sy * (HIP_Y + HIP_LINK_Y), -STAND_FOOT_DEPTH))
-    return tuple(out)
-
-
 @dataclass(frozen=True)
 class _Inertia:
     mass: float
