@@ -87,7 +87,10 @@ class Task(ABC):
 
     @abstractmethod
     def cost(self, trajectory: Trajectory) -> Tensor:
-        """``[..., T]`` state cost per time step, terminal cost included on the last step."""
+        """``[..., T]`` state cost per time step, terminal cost included on the last step.
+
+        For a task with its own simulator (``dog``, ``gym``) ``trajectory`` is the desired joint
+        motion, and the cost runs the simulation of it (its outcome is what is costed)."""
 
     dynamics_noise: float = 0.0
     """S of the stochastic system dẏ = ÿ dt + S dW on every DOF (:meth:`add_dynamics_noise`)."""
