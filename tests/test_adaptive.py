@@ -187,7 +187,7 @@ def test_viapoint_cost_falls_100x_within_10_updates(name):
 @pytest.mark.parametrize("name", ADAPTIVE)
 def test_arm_10_cost_falls_100x_within_25_updates(name):
     # The fastest tuned gradient learner needs 21 updates (315 roll-outs) on the 10-DOF arm.
-    learner, task, gen = make(name, "arm", dof=10)
+    learner, task, gen = make(name, "arm", task_options={"dof": 10})
     costs = learner.learn(task, 25, gen).costs
     assert float(costs[-1].mean()) < float(costs[0].mean()) / 100, costs[-1]
 
@@ -378,4 +378,4 @@ def test_protocol_grid_of_the_covariance_constants_reaches_the_learner():
     # The tuned row of the via-point task (relative floor 0) reaches train.py's job; the
     # published constants everywhere else.
     assert make("pi2cma", "viapoint", runs=1)[0].relative_floor == 0.0
-    assert make("pi2cma", "arm", runs=1, dof=2)[0].relative_floor == 0.01
+    assert make("pi2cma", "arm", runs=1, task_options={"dof": 2})[0].relative_floor == 0.01

@@ -218,7 +218,7 @@ def test_cli_arm_run_writes_summary(tmp_path: Path, train_cli) -> None:
     (run_dir,) = (tmp_path / "tmp").iterdir()
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["task"] == "arm" and len(summary["costs"]) == 4
-    assert summary["config"]["dof"] == 2
+    assert summary["config"]["task_options"]["dof"] == 2
     assert summary["config"]["noise_std"] == tuned("pi2", "arm", 2)["noise_std"]  # the protocol's
 
 

@@ -326,8 +326,13 @@ def test_cli_runs_on_the_spatial_arm(tmp_path: Path, train_cli) -> None:
     (run_dir,) = (tmp_path / "tmp").iterdir()
     summary = json.loads((run_dir / "summary.json").read_text())
     config = summary["config"]
-    assert (config["urdf"], config["ee"], config["via"]) == (str(SPATIAL), "tool", [0.4, 0.2, 0.9])
-    assert (config["via_time"], config["goal_xyz"]) == (0.25, [0.5, -0.3, 0.6])
+    options = config["task_options"]
+    assert (options["urdf"], options["ee"], options["via"]) == (
+        str(SPATIAL),
+        "tool",
+        [0.4, 0.2, 0.9],
+    )
+    assert (options["via_time"], options["goal_xyz"]) == (0.25, [0.5, -0.3, 0.6])
     assert summary["costs"][-1] < summary["costs"][0]
 
 
@@ -338,7 +343,7 @@ def test_cli_runs_on_the_spatial_arm(tmp_path: Path, train_cli) -> None:
         (["--ee", "base_link"], 1, "not a serial chain to 'base_link': no movable joint"),
         (["--ee", "tool", "--via", "1,1,1", "--goal-xyz", "3,0,0"], 1, "unreachable: no IK solve"),
         (["--ee", "tool", "--via", "1,1"], 1, "via (1.0, 1.0) has 2 values"),
-        (["--via", "1,2,3,4"], 2, "argument --via: expected 1, 2 or 3 numbers, got 4"),
+        (["--via", "1,2,3,4"], 2, "argument --via: expected 2 or 3 numbers, got 4"),
         (["--goal-xyz", "0.5,nan,0.2"], 2, "argument --goal-xyz: must be finite numbers"),
     ],
 )
@@ -358,7 +363,10 @@ def test_cli_bad_values_are_one_line(
 
 def test_cli_via_flags_on_other_tasks(tmp_path: Path, train_cli) -> None:
     out = train_cli("--task", "reach", "--limit-weight", "0", "--no-progress", cwd=tmp_path)
-    assert out.stderr.strip() == "error: task 'reach' does not take --limit-weight"
-    assert out.returncode == 1
+    assert out.stderr.strip() == (
+        "train.py: error: --limit-weight: task 'reach' has no such option (arm takes it) "
+        "(see --help)"
+    )
+    assert out.returncode == 2
     out = train_cli("--task", "viapoint", "--via", "0.2,0.3", "--no-progress", cwd=tmp_path)
-    assert out.returncode == 1 and "via must be one number" in out.stderr
+    assert out.returncode == 2 and "argument --via: must be a number, got '0.2,0.3'" in out.stderr

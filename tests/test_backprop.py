@@ -91,7 +91,7 @@ def test_learns_the_viapoint_to_a_threshold() -> None:
 def test_learns_the_10_dof_arm_below_pi2s_final_cost() -> None:
     # PI² reaches 2515 ± 152 after 1000 updates (README); backprop with the tuned α = 30 gets
     # below 2400 within 300 updates (measured 2.09e3 for every run, seed 0).
-    job = build(TrainConfig(task="arm", learner="backprop", runs=3, dof=10))
+    job = build(TrainConfig(task="arm", learner="backprop", runs=3, task_options={"dof": 10}))
     assert job.learner.learning_rate == 30.0 and job.learner.rollouts == 1
     costs = job.learn(300).costs
     assert bool((costs[-1] < 2400).all()), costs[-1]

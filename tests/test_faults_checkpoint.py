@@ -3,6 +3,7 @@ every tensor's size checked before use, an old format named, and resume's flags 
 
 from __future__ import annotations
 
+import dataclasses
 import pickle
 import time
 
@@ -50,7 +51,16 @@ def test_an_old_format_is_named_with_both_versions(tmp_path, saved):
     old = {key: value for key, value in saved.items() if key != "version"}
     with pytest.raises(TrainingError) as err:
         resume(tmp_path, {**old, "run_dir": "runs/x"})
-    assert "has format 1; this torchpi2 reads format 2 only" in one_line(err)
+    assert "has format 1; this torchpi2 reads format 3 only" in one_line(err)
+
+
+def test_a_format_2_checkpoint_with_the_options_as_settings_is_refused(tmp_path, saved):
+    config = {**saved["config"], "dof": None, "fisher": None}  # format 2 had them as settings
+    del config["task_options"], config["learner_options"]
+    with pytest.raises(TrainingError) as err:
+        resume(tmp_path, {**saved, "version": 2, "config": config})
+    assert "has format 2; this torchpi2 reads format 3 only" in one_line(err)
+    assert not (tmp_path / "runs").exists()
 
 
 def test_an_expanded_tensor_is_refused_before_it_costs_memory(tmp_path, saved):
@@ -70,6 +80,15 @@ def test_an_expanded_tensor_is_refused_before_it_costs_memory(tmp_path, saved):
         ("config", {"seed": "abc"}, "config seed must be"),
         ("config", {"runs": 2.5}, "config runs must be"),
         ("config", {"noise_std": -3.0}, "--noise-std: must be a positive number"),
+        ("config", {"dof": 2}, "config has unknown settings dof"),
+        (
+            "config",
+            {"task_options": {"dof": 2}},
+            "config task_options: --dof: task 'viapoint' has no such option (arm takes it)",
+        ),
+        ("config", {"task_options": {"via": "x"}}, "task_options: --via: must be float, got 'x'"),
+        ("config", {"task_options": {"via_time": -1.0}}, "--via-time: must be a positive number"),
+        ("config", {"learner_options": {"bogus": 1}}, "learner 'pi2' has no option 'bogus'"),
         ("learner", {"theta": "x"}, "checkpoint theta is not a tensor"),
         ("learner", {"theta": torch.zeros(2, 1, 10, dtype=torch.float64)}, "theta is [2, 1, 10]"),
         ("learner", {"theta": torch.full((1, 1, 10), float("nan"))}, "theta is not finite"),
@@ -117,3 +136,28 @@ def test_resume_knows_which_flags_were_given_even_at_their_default(tmp_path, mon
     assert "cannot change --seed 0 (checkpoint: 3)" in err and len(err.strip().splitlines()) == 1
     again = ["--resume", "ck.pt", "--updates", "3", "--seed", "3", "--no-progress"]
     assert main(again) == 0  # the checkpoint's own value is no contradiction
+
+
+def test_resume_knows_which_task_options_were_given(tmp_path, monkeypatch, capsys):
+    from torchpi2.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    first = ["--updates", "2", "--via-time", "0.25", "--save", "ck.pt", "--no-progress"]
+    assert main(first) == 0
+    assert main(["--resume", "ck.pt", "--updates", "3", "--via-time", "0.3"]) == 1
+    err = capsys.readouterr().err
+    assert "cannot change --via-time 0.3 (checkpoint: 0.25)" in err
+    assert len(err.strip().splitlines()) == 1
+    assert main(["--resume", "ck.pt", "--updates", "3", "--via", "0.25", "--no-progress"]) == 0
+    assert load_checkpoint(tmp_path / "ck.pt")["config"]["task_options"]["via_time"] == 0.25
+
+
+def test_a_checkpoint_round_trips_the_task_options(tmp_path):
+    from torchpi2.config import config_from_dict
+
+    options = {"dof": 2, "via": (0.4, 0.5), "via_time": 0.25}
+    config = TrainConfig(task="arm", updates=2, seed=1, task_options=options, progress=False)
+    train(dataclasses.replace(config, save=str(tmp_path / "ck.pt"), logdir=str(tmp_path)))
+    saved = config_from_dict(load_checkpoint(tmp_path / "ck.pt")["config"])
+    assert saved.task_options == options and saved.learner_options == {}
+    assert (saved.task, saved.updates, saved.seed) == ("arm", 2, 1)

@@ -61,7 +61,15 @@ def test_save_onto_the_runs_urdf_is_refused(tmp_path):
     shutil.copy(ROOT / "urdf" / "planar_arm_2.urdf", urdf)
     before = urdf.read_bytes()
     with pytest.raises(TrainingError, match="is the run's input --urdf"):
-        train(job(tmp_path, task="arm", urdf=str(urdf), save=str(urdf), overwrite=True))
+        train(
+            job(
+                tmp_path,
+                task="arm",
+                task_options={"urdf": str(urdf)},
+                save=str(urdf),
+                overwrite=True,
+            )
+        )
     assert urdf.read_bytes() == before
 
 

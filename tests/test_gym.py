@@ -164,9 +164,12 @@ def test_bad_input_is_one_line(capsys, argv: list[str], message: str) -> None:
 
 
 def test_env_needs_task_gym(capsys) -> None:
-    assert main(["--env", "Reacher-v5", "--no-progress"]) == 1
+    with pytest.raises(SystemExit) as exit:
+        main(["--env", "Reacher-v5", "--no-progress"])
+    assert exit.value.code == 2
     err = capsys.readouterr().err
-    assert "does not take --env" in err and err.count("\n") == 1
+    assert "--env: task 'viapoint' has no such option (gym takes it)" in err
+    assert err.count("\n") == 1
 
 
 def test_frames_or_one_warning(tiny: GymTask, monkeypatch) -> None:

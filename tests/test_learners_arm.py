@@ -30,7 +30,13 @@ def learn(name: str, dof: int = DOF) -> tuple[torch.Tensor, TrainConfig]:
     ``train.py --task arm --dof {dof}`` builds it (tuned defaults, seed 0)."""
     job = build(
         TrainConfig(
-            task="arm", learner=name, runs=RUNS, updates=UPDATES, rollouts=15, seed=0, dof=dof
+            task="arm",
+            learner=name,
+            runs=RUNS,
+            updates=UPDATES,
+            rollouts=15,
+            seed=0,
+            task_options={"dof": dof},
         )
     )
     return job.learn().costs, job.config
@@ -58,7 +64,7 @@ def test_tuned_rows_per_dof() -> None:
     assert len(set(rows)) == 1
     row = tuned("pi2", "arm", 2)
     for dof in (2, 10, 50):
-        config = fill_defaults(TrainConfig(task="arm", learner="pi2", dof=dof))
+        config = fill_defaults(TrainConfig(task="arm", learner="pi2", task_options={"dof": dof}))
         assert config.noise_std == row["noise_std"] and config.learning_rate is None
         assert config.anneal == row["anneal"] and config.reuse == row["reuse"]
         assert config.updates == row["updates"]
@@ -69,7 +75,9 @@ def test_tuned_rows_per_dof() -> None:
             == tuned("enac", "arm", 2)["noise_std"]
         )  # the paper's 2-DOF arm by default, no warning
     panda = TrainConfig(
-        task="arm", learner="enac", urdf="panda_like_7.urdf", ee="panda_hand", via=(0.3, 0.3, 0.5)
+        task="arm",
+        learner="enac",
+        task_options={"urdf": "panda_like_7.urdf", "ee": "panda_hand", "via": (0.3, 0.3, 0.5)},
     )
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -114,8 +114,11 @@ def test_interrupted_run_resumes_to_the_same_theta(tmp_path):
         (["--updates", "0"], "--updates: must be a positive integer, got 0"),
         (["--device", "cuda:7"], "CUDA is not available"),
         (["--resume", "missing.pt"], "checkpoint 'missing.pt' not found"),
-        (["--task", "reach", "--dof", "3"], "task 'reach' does not take --dof"),
-        (["--fisher", "full"], "learner 'pi2' does not take --fisher"),
+        (
+            ["--task", "reach", "--dof", "3"],
+            "--dof: task 'reach' has no such option (arm takes it)",
+        ),
+        (["--fisher", "full"], "--fisher: learner 'pi2' has no such option (enac takes it)"),
         (["--task", "reach", "--learner", "power"], "power needs a task whose reward"),
         (["--task", "dog", "--learner", "gpomdp"], "no tuned learning rate for gpomdp on dog"),
         (["--learner", "enac", "--rollouts", "5"], "enac needs at least 11 roll-outs"),

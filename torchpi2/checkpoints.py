@@ -24,9 +24,11 @@ from typing import Any
 
 import torch
 
-SCHEMA = 2
+SCHEMA = 3
 """The checkpoint format this torchpi2 writes and reads (1: before the format had a number; it
-also held the run directory)."""
+also held the run directory; 2: the task's and learner's options were settings of the config
+of their own, ``dof``, ``urdf``, ``fisher``, …, instead of its ``task_options`` and
+``learner_options``)."""
 KEYS = ("version", "config", "learner", "generator", "history")
 """What a torchpi2 checkpoint holds: the learning state only, no path that decides where files
 are written."""

@@ -1,23 +1,28 @@
 """The command line of ``train.py`` (and ``python -m torchpi2``), derived from
-:class:`~torchpi2.jobs.TrainConfig`: one flag per field, with the field's type, default, help
-text, choices and check, so ``--help``, the defaults and the checks cannot drift apart.
+:class:`~torchpi2.jobs.TrainConfig` and the options that tasks and learners declare: one flag per
+field and per declared option, with its type, default, help text, choices and check, so
+``--help``, the defaults and the checks cannot drift apart.
+
+A run imports only its own task's module (the robot tasks load heavy libraries): the parser of a
+command line holds the job's flags and the options of the task and learner it chooses
+(:func:`chosen_parser`); ``--help`` and ``--resume`` (whose task is the checkpoint's) get every
+option. A flag that another task or learner declares is refused in one line naming who takes it.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import signal
 import sys
-import typing
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any, NoReturn
 
-from torchpi2.config import config_fields, flag
+from torchpi2.config import OWNERS, declarations, job_options, no_such_option
 from torchpi2.jobs import TrainConfig, TrainingError
 from torchpi2.learners import Callback, Learner
+from torchpi2.options import Option, constructor_default, value_type
 
 
 class Parser(argparse.ArgumentParser):
@@ -27,16 +32,9 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def _value_type(f: dataclasses.Field) -> type:
-    """``int`` for ``int | None`` and so on."""
-    hint = typing.get_type_hints(TrainConfig)[f.name]
-    args = [a for a in typing.get_args(hint) if a is not type(None)]
-    return args[0] if args else hint
-
-
 def _parse(kind: Callable[[str], Any], check: Any) -> Callable[[str], Any]:
-    """An argparse type: text → value of ``kind`` (a type, or a field's ``parse``), then the
-    field's check, as one-line errors."""
+    """An argparse type: text → value of ``kind`` (a type, or an option's ``parse``), then the
+    option's check, as one-line errors."""
     noun = {int: "an integer", float: "a number"}.get(kind)
 
     def parse(text: str) -> Any:
@@ -55,10 +53,93 @@ def _parse(kind: Callable[[str], Any], check: Any) -> Callable[[str], Any]:
     return parse
 
 
-def parser() -> argparse.ArgumentParser:
-    """The ``train.py`` parser: one flag per :class:`TrainConfig` field."""
+def _converter(option: Option) -> Callable[[str], Any]:
+    """The argparse type of ``option``: its ``parse`` or type, then its check."""
+    return _parse(option.parse or value_type(option.type), option.check)
+
+
+def _any_of(converters: list[Callable[[str], Any]]) -> Callable[[str], Any]:
+    """The argparse type of a flag that several classes declare: the first of ``converters``
+    that takes the text (only ``--help`` and ``--resume`` parse with several)."""
+
+    def parse(text: str) -> Any:
+        errors = []
+        for convert in converters:
+            try:
+                return convert(text)
+            except argparse.ArgumentTypeError as err:
+                errors.append(err)
+        raise errors[0]
+
+    return parse
+
+
+def _add(
+    group: Any, option: Option, default: Any, dest: str, parse: Callable[[str], Any] | None = None
+) -> None:
+    """Add the flag of ``option`` to ``group`` (a parser or argument group)."""
+    kind, text = value_type(option.type), option.help.replace("%", "%%")
+    if kind is bool and default is None:
+        action = argparse.BooleanOptionalAction
+        group.add_argument(option.flag, dest=dest, action=action, default=None, help=text)
+        return
+    if kind is bool:
+        name = option.flag if default is False else "--no-" + option.flag[2:]
+        action = "store_true" if default is False else "store_false"
+        text = text if default is False else "do not " + text
+        group.add_argument(name, dest=dest, action=action, help=text)
+        return
+    if default is not None and "default:" not in text:
+        text += f" (default: {default})"
+    group.add_argument(
+        option.flag,
+        dest=dest,
+        type=(parse or _converter(option)) if option.choices is None else str,
+        choices=option.choices,
+        default=default,
+        metavar=option.metavar or (None if option.choices else option.name.upper()),
+        help=text,
+    )
+
+
+def _shown(value: Any) -> str:
+    """A default as ``--help`` writes it: ``0.5,0.5`` for a tuple."""
+    return ",".join(f"{v:g}" for v in value) if isinstance(value, tuple) else str(value)
+
+
+def _merged(kind: str, name: str, owners: list[tuple[str, Option]]) -> Option:
+    """The one flag of the option ``name`` that the tasks or learners ``owners`` declare: each
+    one's help (with its constructor's default) after its name, the same help once."""
+    texts: dict[str, list[str]] = {}
+    for owner, option in owners:
+        text, default = option.help, constructor_default(OWNERS[kind][owner], name)
+        if default is not None and "default" not in text:
+            text += f" (default: {_shown(default)})"
+        texts.setdefault(text, []).append(owner)
+    metavars = dict.fromkeys(o.metavar for _, o in owners if o.metavar is not None)
+    choices = [c for _, o in owners for c in o.choices or ()]
+    first = owners[0][1]
+    return Option(
+        name,
+        first.type,
+        "; ".join(f"{', '.join(who)}: {text}" for text, who in texts.items()),
+        choices=tuple(dict.fromkeys(choices)) or None,
+        metavar="|".join(metavars) or None,
+    )
+
+
+def parser(
+    tasks: Iterable[str] | None = None,
+    learners: Iterable[str] | None = None,
+    add_help: bool = True,
+) -> argparse.ArgumentParser:
+    """The ``train.py`` parser: one flag per :class:`TrainConfig` field, then one per option
+    that the tasks ``tasks`` and learners ``learners`` declare (default: all of them), grouped
+    in ``--help`` by the classes that declare it. A flag of a task option sets
+    ``task_options.NAME`` (``learner_options.NAME`` for a learner's)."""
     p = Parser(
         prog="train.py",
+        add_help=add_help,
         description="Learn DMP shape parameters with PI² and the comparison learners of "
         "Theodorou, Buchli & Schaal (JMLR 2010).",
     )
@@ -67,31 +148,47 @@ def parser() -> argparse.ArgumentParser:
         action=ListRobots,
         help="list the URDFs shipped with torchpi2 (names for --urdf) and exit",
     )
-    for f in config_fields():
-        meta, kind = f.metadata, _value_type(f)
-        text = meta["help"].replace("%", "%%")
-        if kind is bool and f.default is None:
-            action = argparse.BooleanOptionalAction
-            p.add_argument(flag(f.name), dest=f.name, action=action, default=None, help=text)
-            continue
-        if kind is bool:
-            name = flag(f.name) if f.default is False else "--no-" + f.name.replace("_", "-")
-            action = "store_true" if f.default is False else "store_false"
-            text = text if f.default is False else "do not " + text
-            p.add_argument(name, dest=f.name, action=action, help=text)
-            continue
-        if f.default is not None and "default:" not in text:
-            text += f" (default: {f.default})"
-        p.add_argument(
-            flag(f.name),
-            dest=f.name,
-            type=_parse(meta["parse"] or kind, meta["check"]) if meta["choices"] is None else str,
-            choices=meta["choices"],
-            default=f.default,
-            metavar=meta["metavar"],
-            help=text,
-        )
+    for option, default in job_options():
+        _add(p, option, default, option.name)
+    groups: dict[str, Any] = {}
+    for kind, names in (("task", tasks), ("learner", learners)):
+        for name, owners in declarations(kind, names).items():
+            who = ", ".join(owner for owner, _ in owners)
+            title = f"options of {kind}{'s' * (len(owners) > 1)} {who}"
+            group = groups.get(title) or groups.setdefault(title, p.add_argument_group(title))
+            parse = _any_of([_converter(option) for _, option in owners])
+            _add(group, _merged(kind, name, owners), None, f"{kind}_options.{name}", parse)
     return p
+
+
+def chosen_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser of the command line ``argv``: the job's flags and the options of the task and
+    learner it chooses, or of all of them for ``--help`` and ``--resume``."""
+    first = parser(tasks=(), learners=(), add_help=False)
+    first.add_argument("-h", "--help", action="store_true", dest="asks_help")
+    chosen, _ = first.parse_known_args(argv)
+    if chosen.asks_help or chosen.resume is not None:
+        return parser()
+    return parser([chosen.task], [chosen.learner])
+
+
+def _arguments(argv: list[str] | None, defaults: bool = True) -> dict[str, Any]:
+    """Destination → value of the flags of ``argv`` (only those given unless ``defaults``);
+    a flag that the chosen task or learner does not declare exits 2 naming those that do."""
+    p = chosen_parser(argv)
+    if not defaults:
+        for action in p._actions:
+            action.default = argparse.SUPPRESS
+    args, extra = p.parse_known_args(argv)
+    for token in extra:
+        name = token.split("=")[0][2:].replace("-", "_")
+        for kind in OWNERS:
+            if token.startswith("--") and name in declarations(kind):
+                owner = getattr(args, kind, getattr(TrainConfig, kind))
+                p.error(no_such_option(kind, owner, name))
+    if extra:
+        p.error(f"unrecognized arguments: {' '.join(extra)}")
+    return vars(args)
 
 
 class ListRobots(argparse.Action):
@@ -122,18 +219,21 @@ def robot_lines() -> list[str]:
 
 def config_from_args(argv: list[str] | None = None) -> TrainConfig:
     """The :class:`TrainConfig` of command-line arguments (exits 2 on a bad flag)."""
-    args = parser().parse_args(argv)
-    return TrainConfig(**{f.name: getattr(args, f.name) for f in config_fields()})
+    values: dict[str, Any] = {"task_options": {}, "learner_options": {}}
+    for dest, value in _arguments(argv).items():
+        where, _, name = dest.rpartition(".")
+        if not where:
+            values[dest] = value
+        elif value is not None:
+            values[where][name] = value
+    return TrainConfig(**values)
 
 
 def given_flags(argv: list[str] | None = None) -> set[str]:
-    """The :class:`TrainConfig` fields the command line sets, whatever their value (so that
-    ``--resume`` can tell ``--seed 0`` given from the default): the arguments parsed again with
-    every default suppressed."""
-    quiet = parser()
-    for action in quiet._actions:
-        action.default = argparse.SUPPRESS
-    return set(vars(quiet.parse_args(argv)))
+    """The :class:`TrainConfig` fields and task or learner options the command line sets,
+    whatever their value (so that ``--resume`` can tell ``--seed 0`` given from the default):
+    the arguments parsed again with every default suppressed."""
+    return {dest.rpartition(".")[2] for dest in _arguments(argv, defaults=False)}
 
 
 class Terminated(KeyboardInterrupt):

@@ -1,87 +1,45 @@
-"""The settings of one training job: :class:`TrainConfig`, whose every field is a ``train.py`` flag.
+"""The settings of one training job: :class:`TrainConfig`, whose every field is a ``train.py`` flag,
+and the options of its task and learner, declared beside their classes (:mod:`torchpi2.options`).
 
-A field's type, default, help text and check are declared once, on the field (:func:`option`);
-:mod:`torchpi2.cli` derives the parser from them (:func:`config_fields`, :func:`flag`) and a
-checkpoint's config is read back with :func:`config_from_dict`. :mod:`torchpi2.jobs` fills in the
-defaults and builds the job.
+A field's type, default, help text and check are declared once, on the field (:func:`option`); a
+task's or learner's options once, in its class's ``options``. :mod:`torchpi2.cli` derives the
+parser from both (:func:`job_options`, :func:`declarations`); a config's task and learner options
+are checked against the declarations by :func:`check_options`, and a checkpoint's config is read
+back with :func:`config_from_dict`. :mod:`torchpi2.jobs` fills in the defaults and builds the job.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
-import types
 import typing
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import torch
 
 from torchpi2.learners import LEARNERS
-from torchpi2.learners.enac import FISHER
 from torchpi2.learners.exploration import MODES
+from torchpi2.options import (
+    AT_LEAST_TWO,
+    NON_NEGATIVE,
+    NON_NEGATIVE_INT,
+    POSITIVE,
+    POSITIVE_INT,
+    SEED,
+    Check,
+    Option,
+    accepted_options,
+    declared,
+    flag,
+    of_type,
+)
 from torchpi2.tasks import TASKS
 from torchpi2.tasks.base import EVALUATION_ROLLOUTS
 
 DTYPES = {"float64": torch.float64, "float32": torch.float32}
-SEED_LIMIT = 2**63
-"""Seeds are integers in [0, 2^63) (what a torch generator accepts as a non-negative seed)."""
-
-
-# ------------------------------------------------------------------------ checks
-
-
-@dataclass(frozen=True)
-class Check:
-    """A requirement on a value, e.g. "a positive integer"; calling it raises ``ValueError``."""
-
-    test: Callable[[Any], bool]
-    requirement: str
-
-    def __call__(self, value: Any) -> Any:
-        if not self.test(value):
-            raise ValueError(f"must be {self.requirement}, got {value}")
-        return value
-
-
-def _finite(x: Any) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
-
-
-def _integer(x: Any) -> bool:
-    return isinstance(x, int) and not isinstance(x, bool)
-
-
-POSITIVE_INT = Check(lambda x: _integer(x) and x >= 1, "a positive integer")
-NON_NEGATIVE_INT = Check(lambda x: _integer(x) and x >= 0, "zero or a positive integer")
-AT_LEAST_TWO = Check(lambda x: _integer(x) and x >= 2, "at least 2")
-POSITIVE = Check(lambda x: _finite(x) and x > 0, "a positive number")
-NON_NEGATIVE = Check(lambda x: _finite(x) and x >= 0, "zero or a positive number")
-SEED = Check(lambda x: _integer(x) and 0 <= x < SEED_LIMIT, "an integer in [0, 2^63)")
-
-
-@dataclass(frozen=True)
-class Numbers:
-    """Command-line text → comma-separated finite numbers, as many as one of ``lengths`` (any
-    number if empty): a float where one number is allowed and given, else a tuple. Raises
-    ``ValueError`` with a one-line message."""
-
-    lengths: tuple[int, ...] = ()
-
-    def __call__(self, text: str) -> float | tuple[float, ...]:
-        try:
-            values = tuple(float(part) for part in text.split(","))
-        except ValueError:
-            raise ValueError(f"expected comma-separated numbers, got {text!r}") from None
-        if not all(math.isfinite(v) for v in values):
-            raise ValueError(f"must be finite numbers, got {text!r}")
-        if self.lengths and len(values) not in self.lengths:
-            want = ", ".join(map(str, self.lengths[:-1])) + " or " * (len(self.lengths) > 1)
-            raise ValueError(
-                f"expected {want}{self.lengths[-1]} numbers, got {len(values)}: {text!r}"
-            )
-        return values[0] if len(values) == 1 and 1 in self.lengths else values
+OWNERS: dict[str, Mapping[str, type]] = {"task": TASKS, "learner": LEARNERS}
+"""The classes that declare options, by kind and name."""
 
 
 def option(
@@ -91,17 +49,11 @@ def option(
     check: Check | None = None,
     choices: Sequence[str] | None = None,
     metavar: str | None = None,
-    target: str = "job",
     parse: Callable[[str], Any] | None = None,
 ) -> Any:
-    """A :class:`TrainConfig` field: its default, ``--help`` text, check and choices.
-
-    ``target`` says who receives the value: ``"job"``, or ``"task"`` / ``"learner"`` for a
-    constructor keyword of the task or learner (passed only when not ``None``; a task or learner
-    that does not take it refuses it by name). ``parse`` turns the flag's text into the value
-    (e.g. :class:`Numbers`) where the field's type cannot.
-    """
-    meta = {"help": help, "check": check, "choices": choices, "metavar": metavar, "target": target}
+    """A :class:`TrainConfig` field: its default, ``--help`` text, check and choices, as the
+    keywords of an :class:`~torchpi2.options.Option` (:func:`job_options`)."""
+    meta = {"help": help, "check": check, "choices": choices, "metavar": metavar}
     return field(default=default, metadata={**meta, "parse": parse})
 
 
@@ -173,99 +125,6 @@ class TrainConfig:
     )
     seed: int = option(0, "seed of the job's one random generator", check=SEED)
     runs: int = option(1, "independent runs learned at once as one batch", check=POSITIVE_INT)
-    dof: int | None = option(
-        None,
-        "arm: joints of the planar arm urdf/planar_arm_{D}.urdf (2, 10 and 50 ship; default 2)",
-        check=POSITIVE_INT,
-        metavar="D",
-        target="task",
-    )
-    urdf: str | None = option(
-        None,
-        "arm: the robot, any serial-chain URDF, planar or in 3-D: a path, or the name of a "
-        "shipped one (--list-robots)",
-        metavar="PATH|NAME",
-        target="task",
-    )
-    ee: str | None = option(
-        None,
-        "arm: the end-effector link of the URDF; its movable joints from the root are the DOFs "
-        "(default: the link 'ee')",
-        metavar="LINK",
-        target="task",
-    )
-    via: float | tuple[float, ...] | None = option(
-        None,
-        "via-point G: X for viapoint; X,Y,Z in the robot's root frame for arm (X,Y for an arm in "
-        "the x-y plane); default: the task's",
-        parse=Numbers((1, 2, 3)),
-        metavar="X[,Y[,Z]]",
-        target="task",
-    )
-    via_time: float | None = option(
-        None,
-        "arm, viapoint: when to pass through G, seconds; default: the task's (0.3)",
-        check=POSITIVE,
-        metavar="SECONDS",
-        target="task",
-    )
-    start_joints: tuple[float, ...] | None = option(
-        None,
-        "arm: start posture, within the joint limits; default: zeros clamped into them",
-        parse=Numbers(),
-        metavar="Q1,...,Qd",
-        target="task",
-    )
-    goal_joints: tuple[float, ...] | None = option(
-        None,
-        "arm: goal posture, within the joint limits",
-        parse=Numbers(),
-        metavar="Q1,...,Qd",
-        target="task",
-    )
-    goal_xyz: tuple[float, ...] | None = option(
-        None,
-        "arm: end-effector goal, solved by inverse kinematics from the start posture and 19 "
-        "random ones within the joint limits, the solution nearest the start; default: the "
-        "planar semicircle clamped into the limits",
-        parse=Numbers((3,)),
-        metavar="X,Y,Z",
-        target="task",
-    )
-    limit_weight: float | None = option(
-        None,
-        "arm: weight of the squared excursion outside the URDF's joint limits per time step "
-        "(penalised, not clamped; continuous joints have none), 0 off; default: 1e8 with --urdf, "
-        "0 for the paper's arms of --dof",
-        check=NON_NEGATIVE,
-        metavar="W",
-        target="task",
-    )
-    env: str | None = option(
-        None,
-        "gym: the Gymnasium id of a MuJoCo env with joint actuators, e.g. Reacher-v5",
-        metavar="ID",
-        target="task",
-    )
-    env_seed: int | None = option(
-        None,
-        "gym: run r resets the env with seed ENV_SEED + r, for all its roll-outs (default 0)",
-        check=NON_NEGATIVE_INT,
-        target="task",
-    )
-    workers: int | None = option(
-        None,
-        "gym: envs stepped at once, each in its own process when more than one (default 1)",
-        check=POSITIVE_INT,
-        metavar="N",
-        target="task",
-    )
-    fisher: str | None = option(
-        None,
-        "enac: Fisher matrix per DOF (needs p + 1 roll-outs) or full (d·p + 1); default block",
-        choices=FISHER,
-        target="learner",
-    )
     device: str = option("cpu", "torch device, e.g. cpu, cuda, cuda:1")
     dtype: str = option("float64", "floating-point type", choices=tuple(DTYPES))
     logdir: str = option("runs", "parent folder of the run directory", metavar="DIR")
@@ -310,15 +169,18 @@ class TrainConfig:
     )
     verbose: bool = option(False, "print the settings chosen for the machine (threads)")
     task_options: dict[str, Any] = field(default_factory=dict)
-    """Extra keyword arguments of the task's constructor (Python only)."""
+    """The task's options: those its class declares (the flags of :func:`declarations`), and
+    other keyword arguments of its constructor (Python only)."""
     learner_options: dict[str, Any] = field(default_factory=dict)
-    """Extra keyword arguments of the learner's constructor (Python only)."""
+    """The learner's options, as ``task_options`` are the task's."""
 
 
 def config_from_dict(data: Any) -> TrainConfig:
     """The :class:`TrainConfig` of a dict (a checkpoint's ``config``), every key known and every
-    value of its field's type (lists become tuples where a field holds numbers); ``ValueError``
-    naming the first that is not. The values' ranges are checked by :func:`fill_defaults`."""
+    value of its field's type (lists become tuples where a field holds numbers), the task and
+    learner options known to their classes and of their declared types (:func:`check_options`);
+    ``ValueError`` naming the first that is not. The job's values' ranges are checked by
+    :func:`~torchpi2.jobs.fill_defaults`."""
     if not isinstance(data, dict):
         raise ValueError(f"config must be a dict, got {type(data).__name__}")
     hints = typing.get_type_hints(TrainConfig)
@@ -329,29 +191,20 @@ def config_from_dict(data: Any) -> TrainConfig:
     for name, value in data.items():
         if isinstance(value, list):
             value = tuple(value)
-        if not _of_type(value, hints[name]):
+        if not of_type(value, hints[name]):
             raise ValueError(f"config {name} must be {hints[name]}, got {value!r}"[:200])
         values[name] = value
+    for kind in OWNERS:
+        options = values.get(f"{kind}_options", {})
+        options = {k: tuple(v) if isinstance(v, list) else v for k, v in options.items()}
+        owner = values.get(kind, getattr(TrainConfig, kind))
+        if owner in OWNERS[kind]:
+            try:
+                check_options(kind, owner, options)
+            except ValueError as err:
+                raise ValueError(f"config {kind}_options: {err}") from None
+        values[f"{kind}_options"] = options
     return TrainConfig(**values)
-
-
-def _of_type(value: Any, hint: Any) -> bool:
-    """Whether ``value`` is of the type ``hint`` of a :class:`TrainConfig` field (an ``int`` is
-    a ``float``, a ``bool`` is neither)."""
-    origin, args = typing.get_origin(hint), typing.get_args(hint)
-    if origin in (typing.Union, types.UnionType):
-        return any(_of_type(value, arg) for arg in args)
-    if origin is tuple:
-        return isinstance(value, tuple) and all(_of_type(v, args[0]) for v in value)
-    if origin is dict:
-        return isinstance(value, dict) and all(isinstance(k, str) for k in value)
-    if hint is type(None):
-        return value is None
-    if hint is float:
-        return isinstance(value, int | float) and not isinstance(value, bool)
-    if hint is int:
-        return isinstance(value, int) and not isinstance(value, bool)
-    return isinstance(value, hint)
 
 
 def config_fields() -> list[dataclasses.Field]:
@@ -359,6 +212,46 @@ def config_fields() -> list[dataclasses.Field]:
     return [f for f in dataclasses.fields(TrainConfig) if "help" in f.metadata]
 
 
-def flag(name: str) -> str:
-    """``--learning-rate`` for the field ``learning_rate``."""
-    return "--" + name.replace("_", "-")
+def job_options() -> list[tuple[Option, Any]]:
+    """The :class:`~torchpi2.options.Option` and default of every :class:`TrainConfig` flag, in
+    ``--help`` order."""
+    hints = typing.get_type_hints(TrainConfig)
+    return [(Option(f.name, hints[f.name], **f.metadata), f.default) for f in config_fields()]
+
+
+def declarations(
+    kind: str, names: Iterable[str] | None = None
+) -> dict[str, list[tuple[str, Option]]]:
+    """Option name → (task or learner name, its declaration) of the ``kind`` (``"task"`` or
+    ``"learner"``) classes ``names`` (default: all), in the registry's order."""
+    found: dict[str, list[tuple[str, Option]]] = {}
+    for owner in OWNERS[kind] if names is None else names:
+        for name, declaration in declared(OWNERS[kind][owner]).items():
+            found.setdefault(name, []).append((owner, declaration))
+    return found
+
+
+def check_options(kind: str, owner: str, options: Mapping[str, Any]) -> None:
+    """Refuse ``options`` of the task or learner ``owner`` (``kind`` ``"task"`` or
+    ``"learner"``) that its class neither declares nor takes as a keyword, and a declared one of
+    the wrong type or range: ``ValueError`` with a one-line message naming the flag."""
+    cls = OWNERS[kind][owner]
+    mine = declared(cls)
+    for name, value in options.items():
+        if name in mine:
+            try:
+                mine[name].validate(value)
+            except ValueError as err:
+                raise ValueError(f"{flag(name)}: {err}") from None
+        elif name not in accepted_options(cls):
+            raise ValueError(no_such_option(kind, owner, name))
+
+
+def no_such_option(kind: str, owner: str, name: str) -> str:
+    """``--dof: task 'reach' has no such option (arm takes it)``: the message of an option that
+    the task or learner ``owner`` does not take, naming those that declare it."""
+    takers = [taker for taker, _ in declarations(kind).get(name, [])]
+    if not takers:
+        return f"{kind} {owner!r} has no option {name!r}"
+    verb = "takes" if len(takers) == 1 else "take"
+    return f"{flag(name)}: {kind} {owner!r} has no such option ({', '.join(takers)} {verb} it)"

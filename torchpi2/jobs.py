@@ -6,14 +6,14 @@ numbers for the same settings. :func:`train` adds what a command-line run needs:
 TensorBoard, figures, a progress bar, ``summary.json`` and checkpoints.
 
 Every field of :class:`TrainConfig` is a ``train.py`` flag: its type, default, help text and check
-are declared once, on the field (:func:`~torchpi2.config.option`, in :mod:`torchpi2.config`), and
-:mod:`torchpi2.cli` derives the parser from them.
+are declared once, on the field (:func:`~torchpi2.config.option`, in :mod:`torchpi2.config`); the
+task's and learner's options travel in its ``task_options`` and ``learner_options``, declared
+beside their classes (:mod:`torchpi2.options`). :mod:`torchpi2.cli` derives the parser from both.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -22,10 +22,11 @@ from typing import Any
 import psutil
 import torch
 
-from torchpi2.config import DTYPES, TrainConfig, config_fields, flag
+from torchpi2.config import DTYPES, OWNERS, TrainConfig, check_options, config_fields, flag
 from torchpi2.defaults import TunedRowWarning, substitution, tuned
 from torchpi2.learners import LEARNERS, Callback, GradientLearner, History, Learner
 from torchpi2.learners.core import MetricsSink
+from torchpi2.options import accepted_options
 from torchpi2.tasks import TASKS, Task
 
 
@@ -52,8 +53,9 @@ def fill_defaults(config: TrainConfig) -> TrainConfig:
                 check(value)
             except ValueError as err:
                 raise TrainingError(f"{flag(f.name)}: {err}") from None
+    check_given_options(config)
     task_cls, learner_cls = TASKS[config.task], LEARNERS[config.learner]
-    dof = task_cls.tuning_dof(target_options(config, "task"))
+    dof = task_cls.tuning_dof(config.task_options)
     table = tuned(config.learner, config.task, dof, noise=config.dynamics_noise)
     gradient = issubclass(learner_cls, GradientLearner)
     if config.learning_rate is not None and "learning_rate" not in accepted_options(learner_cls):
@@ -134,36 +136,14 @@ def differentiable_defaults(config: TrainConfig, table: dict[str, Any]) -> Train
     )
 
 
-def target_options(config: TrainConfig, target: str) -> dict[str, Any]:
-    """The constructor keywords of the task or learner that ``config``'s flags set."""
-    explicit = {
-        f.name: getattr(config, f.name)
-        for f in config_fields()
-        if f.metadata["target"] == target and getattr(config, f.name) is not None
-    }
-    extra = config.task_options if target == "task" else config.learner_options
-    return {**extra, **explicit}
-
-
-def check_options(what: str, cls: type, options: dict[str, Any]) -> None:
-    """Refuse options ``cls(...)`` does not accept, naming them as the flags that set them."""
-    unknown = set(options) - accepted_options(cls)
-    if unknown:
-        flags = ", ".join(flag(name) for name in sorted(unknown))
-        raise TrainingError(f"{what} does not take {flags}")
-
-
-def accepted_options(cls: type) -> set[str]:
-    """Keyword arguments ``cls(...)`` accepts, following ``**kwargs`` up the base classes."""
-    names: set[str] = set()
-    for klass in cls.__mro__:
-        if "__init__" not in vars(klass):
-            continue
-        params = inspect.signature(klass.__init__).parameters.values()
-        names |= {p.name for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)}
-        if not any(p.kind is p.VAR_KEYWORD for p in params):
-            break
-    return names - {"self"}
+def check_given_options(config: TrainConfig) -> None:
+    """Refuse task and learner options that their classes do not take, or a declared one of the
+    wrong type or range (:func:`~torchpi2.config.check_options`), as :class:`TrainingError`."""
+    for kind in OWNERS:
+        try:
+            check_options(kind, getattr(config, kind), getattr(config, f"{kind}_options"))
+        except ValueError as err:
+            raise TrainingError(str(err)) from None
 
 
 def resolve_device(name: str) -> torch.device:
@@ -250,18 +230,14 @@ def build(config: TrainConfig, task: Task | None = None) -> Job:
     run (drawn from that generator).
 
     ``task`` reuses an already built task of the config's kind (e.g. one MuJoCo world for many
-    jobs); the config's task settings (``dof``, ``urdf``, ``dtype``, ``device``) are then unused.
+    jobs); the config's task options (``dof``, ``urdf``, …), ``dtype`` and ``device`` are then
+    unused.
     """
     config = fill_defaults(config)
     task_cls, learner_cls = TASKS[config.task], LEARNERS[config.learner]
-    task_options = target_options(config, "task")
-    check_options(f"task {config.task!r}", task_cls, task_options)
-    learner_options = target_options(config, "learner")
+    task_options, learner_options = dict(config.task_options), dict(config.learner_options)
     if config.learning_rate is not None:
         learner_options["learning_rate"] = config.learning_rate
-    if learner_cls.uses_log_reward:
-        learner_options["log_reward"] = None  # the task's, below
-    check_options(f"learner {config.learner!r}", learner_cls, learner_options)
     if config.dynamics_noise and not task_cls.supports_dynamics_noise:
         raise TrainingError(
             f"--dynamics-noise: task {config.task!r} does not roll out DMPs (its simulator has "

@@ -153,6 +153,8 @@ def config(
 ) -> TrainConfig:
     """The :class:`TrainConfig` of ``setting`` under ``budget``."""
     options = {} if setting.temperature is None else {"reward_temperature": setting.temperature}
+    if dof is not None:
+        options["dof"] = dof
     return TrainConfig(
         task=task,
         learner=learner,
@@ -164,7 +166,6 @@ def config(
         reuse=setting.reuse,
         runs=runs,
         seed=seed,
-        dof=dof,
         dynamics_noise=noise,
         task_options=options,
         learner_options=dict(setting.options),
@@ -395,13 +396,12 @@ def tuned_setting(
         TrainConfig(
             task=task,
             learner=learner,
-            dof=dof,
             dynamics_noise=noise,
             noise_std=row.get("noise_std"),
             learning_rate=row.get("learning_rate"),
             anneal=row.get("anneal"),
             reuse=row.get("reuse", 0 if row else None),
-            task_options=dict(row.get("task", {})),
+            task_options={**row.get("task", {}), **({} if dof is None else {"dof": dof})},
             learner_options=dict(row.get("learner", {})),
         )
     )

@@ -15,9 +15,10 @@ from typing import Any
 import torch
 
 from torchpi2.checkpoints import PathError, check_output_dir, check_output_file, save_json
-from torchpi2.config import config_fields, config_from_dict, flag
+from torchpi2.config import OWNERS, config_fields, config_from_dict, flag
 from torchpi2.jobs import Job, TrainConfig, TrainingError
 from torchpi2.learners import History, Learner
+from torchpi2.options import constructor_default
 
 RESUMABLE = (
     "updates",
@@ -60,7 +61,7 @@ def check_paths(config: TrainConfig) -> None:
     """Every path of ``config`` usable, before any work: one :class:`TrainingError` naming the
     path and the reason otherwise. An existing ``--save`` file is replaced only when it is the
     ``--resume`` file or with ``--overwrite``; an input of the run (``--urdf``) never."""
-    urdf = config.urdf or config.task_options.get("urdf")
+    urdf = config.task_options.get("urdf")
     inputs = {"--urdf": str(urdf)} if urdf else {}
     try:
         if config.save is not None:
@@ -90,25 +91,28 @@ def resumed_config(
     the checkpoint goes on being written to the resumed file unless ``config.save`` says
     otherwise.
 
-    ``given``: the names of the settings the command line gave (``None``: those that differ
-    from their default). Raises :class:`TrainingError` listing the given settings that
-    contradict the checkpoint, or naming a checkpoint config that is not one.
+    ``given``: the names of the settings and task or learner options the command line gave
+    (``None``: the settings that differ from their default and every option of ``config``).
+    Raises :class:`TrainingError` listing the given ones that contradict the checkpoint (where
+    the checkpoint's options lack one, its class's default counts), or naming a checkpoint
+    config that is not one.
     """
     try:
         saved = config_from_dict(checkpoint["config"])
     except ValueError as err:
         raise TrainingError(f"checkpoint {config.resume!r}: {err}") from None
     default = TrainConfig()
+    options = {**config.task_options, **config.learner_options}
     if given is None:
         given = {
             f.name for f in config_fields() if getattr(config, f.name) != getattr(default, f.name)
-        }
+        } | set(options)
+    pairs = [(f.name, getattr(config, f.name), getattr(saved, f.name)) for f in config_fields()]
+    pairs += [(name, value, _saved_option(saved, name)) for name, value in options.items()]
     clashes = [
-        f"{flag(f.name)} {getattr(config, f.name)} (checkpoint: {getattr(saved, f.name)})"
-        for f in config_fields()
-        if f.name not in RESUMABLE
-        and f.name in given
-        and getattr(config, f.name) != getattr(saved, f.name)
+        f"{flag(name)} {value} (checkpoint: {was})"
+        for name, value, was in pairs
+        if name not in RESUMABLE and name in given and value != was
     ]
     if clashes:
         allowed = ", ".join(flag(name) for name in RESUMABLE if name != "progress")
@@ -127,6 +131,20 @@ def resumed_config(
         logdir=config.logdir,
         overwrite=config.overwrite,
     )
+
+
+def _saved_option(saved: TrainConfig, name: str) -> Any:
+    """The value of the task or learner option ``name`` in the checkpoint's config ``saved``:
+    its own, else its task's or learner's default."""
+    for kind in OWNERS:
+        options = getattr(saved, f"{kind}_options")
+        if name in options:
+            return options[name]
+    for kind in OWNERS:
+        default = constructor_default(OWNERS[kind][getattr(saved, kind)], name)
+        if default is not None:
+            return default
+    return None
 
 
 def restore(job: Job, checkpoint: dict[str, Any], name: str) -> History:

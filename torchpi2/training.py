@@ -8,7 +8,6 @@ are in :mod:`torchpi2.callbacks`, its directory and files (paths, resume, ``summ
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Collection, Sequence
 from typing import Any
 
@@ -20,6 +19,7 @@ from torchpi2.checkpoints import (
     RunLock,
     load_checkpoint,
 )
+from torchpi2.config import config_fields
 from torchpi2.jobs import Job, TrainConfig, TrainingError, build
 from torchpi2.learners import Callback, History
 from torchpi2.logging import (
@@ -29,6 +29,7 @@ from torchpi2.logging import (
     TensorBoardLogger,
     hparams_markdown,
 )
+from torchpi2.options import declared
 from torchpi2.rundir import _same_file, check_paths, new_run_dir, restore, resumed_config
 from torchpi2.threads import CROSSOVER, DEFAULT_THREADS, job_threads, update_values
 
@@ -131,8 +132,11 @@ def _learn(
         print(f"threads: {threads} ({why}; torch's default {DEFAULT_THREADS})", flush=True)
     board = TensorBoardLogger(run_dir)
     log: Logger = board if logger is None else MultiLogger(board, logger)
-    hparams = {**dataclasses.asdict(config), **job.task.describe(), **learner.hparams()}
-    hparams = {k: v for k, v in hparams.items() if k not in ("task_options", "learner_options")}
+    settings = {f.name: getattr(config, f.name) for f in config_fields()}
+    flags = {**declared(type(job.task)), **declared(type(learner))}
+    options = {**config.task_options, **config.learner_options}
+    flagged = {name: value for name, value in options.items() if name in flags}
+    hparams = {**settings, **flagged, **job.task.describe(), **learner.hparams()}
     every = -(-config.updates // FIGURES) if config.plot_every is None else config.plot_every
     figures = Figures(job, log, every)
     checkpointer = Checkpointer(job, run_dir, history, saved_updates)

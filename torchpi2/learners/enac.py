@@ -11,6 +11,7 @@ from torchpi2.dmp import DMP
 from torchpi2.held import HeldParams
 from torchpi2.learners.core import UpdateError
 from torchpi2.learners.gradient import GradientLearner
+from torchpi2.options import Option
 
 FISHER = ("block", "full")
 
@@ -25,6 +26,15 @@ class ENAC(GradientLearner):
     """
 
     name: ClassVar[str] = "enac"
+    options: ClassVar[tuple[Option, ...]] = (
+        Option(
+            "fisher",
+            str,
+            "Fisher matrix per DOF (needs p + 1 roll-outs) or full (d·p + 1)",
+            choices=FISHER,
+        ),
+    )
+    """The constructor keywords that are ``train.py`` flags (see :mod:`torchpi2.options`)."""
 
     def __init__(self, dmp: DMP, theta: Tensor, *, fisher: str = "block", **kwargs: Any):
         if fisher not in FISHER:

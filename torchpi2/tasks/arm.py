@@ -40,6 +40,7 @@ import torch
 from torch import Tensor
 
 from torchpi2.dmp import DMP, Trajectory
+from torchpi2.options import NON_NEGATIVE, POSITIVE, POSITIVE_INT, Numbers, Option
 from torchpi2.robots.ik import reach_goal
 from torchpi2.robots.kinematics import KinematicChain
 from torchpi2.robots.urdf import URDFError, find_urdf, load_urdf, urdf_file
@@ -149,6 +150,48 @@ class Arm(Task):
     15-20 % higher cost)."""
     default_updates: ClassVar[int] = 1000
     """The 50-DOF arm settles after about 500 updates with the default noise."""
+    options: ClassVar[tuple[Option, ...]] = (
+        Option(
+            "dof", int, "joints of the planar arm urdf/planar_arm_{D}.urdf (2, 10 and 50 ship; "
+            "default 2)", check=POSITIVE_INT, metavar="D",
+        ),
+        Option(
+            "urdf", str, "the robot, any serial-chain URDF, planar or in 3-D: a path, or the "
+            "name of a shipped one (--list-robots)", metavar="PATH|NAME",
+        ),
+        Option(
+            "ee", str, "the end-effector link of the URDF; its movable joints from the root are "
+            "the DOFs (default: the link 'ee')", metavar="LINK",
+        ),
+        Option(
+            "via", tuple[float, ...], "via-point G, X,Y,Z in the robot's root frame (X,Y for an "
+            "arm in the x-y plane)", parse=Numbers((2, 3)), metavar="X,Y[,Z]",
+        ),
+        Option(
+            "via_time", float, "when to pass through G, seconds", check=POSITIVE,
+            metavar="SECONDS",
+        ),
+        Option(
+            "start_joints", tuple[float, ...], "start posture, within the joint limits; "
+            "default: zeros clamped into them", parse=Numbers(), metavar="Q1,...,Qd",
+        ),
+        Option(
+            "goal_joints", tuple[float, ...], "goal posture, within the joint limits",
+            parse=Numbers(), metavar="Q1,...,Qd",
+        ),
+        Option(
+            "goal_xyz", tuple[float, ...], "end-effector goal, solved by inverse kinematics from "
+            "the start posture and 19 random ones within the joint limits, the solution nearest "
+            "the start; default: the planar semicircle clamped into the limits",
+            parse=Numbers((3,)), metavar="X,Y,Z",
+        ),
+        Option(
+            "limit_weight", float, "weight of the squared excursion outside the URDF's joint "
+            "limits per time step (penalised, not clamped; continuous joints have none), 0 off; "
+            "default: 1e8 with --urdf, 0 for the paper's arms of --dof",
+            check=NON_NEGATIVE, metavar="W",
+        ),
+    )  # fmt: skip
 
     @classmethod
     def tuning_dof(cls, options: Mapping[str, object]) -> int | None:

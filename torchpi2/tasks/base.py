@@ -28,6 +28,7 @@ from torch import Tensor
 
 from torchpi2.dmp import ALPHA_Z, BETA_Z, DMP, Trajectory
 from torchpi2.held import HeldParams
+from torchpi2.options import Option
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -58,6 +59,9 @@ class Task(ABC):
     differentiable: ClassVar[bool] = True
     """Whether the cost is a differentiable torch function of θ (the ``backprop`` learner needs
     it); False for a task whose roll-outs leave torch, such as a physics simulation."""
+    options: ClassVar[tuple[Option, ...]] = ()
+    """The constructor keywords that are ``train.py`` flags, each with its type, help and check
+    (the default is the constructor's); see :mod:`torchpi2.options`."""
 
     dmp: DMP
     control_weight: Tensor

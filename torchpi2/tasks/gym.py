@@ -37,6 +37,7 @@ import torch
 from torch import Tensor
 
 from torchpi2.dmp import DMP, Trajectory
+from torchpi2.options import NON_NEGATIVE_INT, POSITIVE_INT, Option
 from torchpi2.tasks.base import Task
 
 N_BASIS = 10
@@ -78,6 +79,27 @@ class GymTask(Task):
     default_rollouts: ClassVar[int] = 10
     default_reuse: ClassVar[int] = 5
     differentiable: ClassVar[bool] = False  # the env's physics and reward are not torch
+    options: ClassVar[tuple[Option, ...]] = (
+        Option(
+            "env",
+            str,
+            "the Gymnasium id of a MuJoCo env with joint actuators, e.g. Reacher-v5",
+            metavar="ID",
+        ),
+        Option(
+            "env_seed",
+            int,
+            "run r resets the env with seed ENV_SEED + r, for all its roll-outs",
+            check=NON_NEGATIVE_INT,
+        ),
+        Option(
+            "workers",
+            int,
+            "envs stepped at once, each in its own process when more than one",
+            check=POSITIVE_INT,
+            metavar="N",
+        ),
+    )
 
     def __init__(
         self,

@@ -14,6 +14,7 @@ import torch
 from torch import Tensor
 
 from torchpi2.dmp import DMP, Trajectory
+from torchpi2.options import POSITIVE, Option
 from torchpi2.tasks.base import Task, theta_weight
 
 
@@ -63,6 +64,12 @@ class ViaPoint(Task):
     name: ClassVar[str] = "viapoint"
     default_noise_std: ClassVar[float] = 20.0
     default_updates: ClassVar[int] = 100
+    options: ClassVar[tuple[Option, ...]] = (
+        Option("via", float, "via-point G, the position to pass through", metavar="X"),
+        Option(
+            "via_time", float, "when to pass through G, seconds", check=POSITIVE, metavar="SECONDS"
+        ),
+    )
 
     def __init__(
         self,
