@@ -1,8 +1,8 @@
 """MkDocs hooks of the torchpi2 site: generated pages and files, never typed by hand.
 
 - ``<!-- flags -->`` in a page becomes the flag reference, built from ``train.py``'s parser
-  (which is built from :class:`torchpi2.jobs.TrainConfig`), so the reference cannot drift from
-  ``--help``.
+  (which is built from :class:`torchpi2.jobs.TrainConfig` and the options that tasks and learners
+  declare, :mod:`torchpi2.options`), so the reference cannot drift from ``--help``.
 - The figures under ``experiments/results/`` are served at the same path in the site, so the
   pages show the files the experiment scripts wrote; the results tables that no page includes
   (``--8<--``), such as every setting the protocol tried, become pages of their own there.
