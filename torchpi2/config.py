@@ -177,8 +177,9 @@ class TrainConfig:
 
 def config_from_dict(data: Any) -> TrainConfig:
     """The :class:`TrainConfig` of a dict (a checkpoint's ``config``), every key known and every
-    value of its field's type (lists become tuples where a field holds numbers), the task and
-    learner options known to their classes and of their declared types (:func:`check_options`);
+    value of its field's type (lists become tuples where a field or declared option holds
+    numbers), the task and learner options known to their classes and of their declared types
+    (:func:`check_options`);
     ``ValueError`` naming the first that is not. The job's values' ranges are checked by
     :func:`~torchpi2.jobs.fill_defaults`."""
     if not isinstance(data, dict):
@@ -195,15 +196,17 @@ def config_from_dict(data: Any) -> TrainConfig:
             raise ValueError(f"config {name} must be {hints[name]}, got {value!r}"[:200])
         values[name] = value
     for kind in OWNERS:
-        options = values.get(f"{kind}_options", {})
-        options = {k: tuple(v) if isinstance(v, list) else v for k, v in options.items()}
-        owner = values.get(kind, getattr(TrainConfig, kind))
-        if owner in OWNERS[kind]:
+        owner, options = values.get(kind, getattr(TrainConfig, kind)), values.get(f"{kind}_options")
+        if owner in OWNERS[kind] and options is not None:
+            mine = declared(OWNERS[kind][owner])
+            options = {
+                k: tuple(v) if k in mine and isinstance(v, list) else v for k, v in options.items()
+            }
             try:
                 check_options(kind, owner, options)
             except ValueError as err:
                 raise ValueError(f"config {kind}_options: {err}") from None
-        values[f"{kind}_options"] = options
+            values[f"{kind}_options"] = options
     return TrainConfig(**values)
 
 
