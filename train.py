@@ -5,8 +5,9 @@
     tensorboard --logdir runs                         # watch the learning curves
 
 Every run writes ``{logdir}/{task}__{learner}__{seed}__{time}/`` with TensorBoard events and
-``summary.json``. The flags are the fields of ``torchpi2.jobs.TrainConfig`` (``--help``); an
-installed torchpi2 runs the same command line as ``python -m torchpi2``.
+``summary.json``. The flags are the fields of ``torchpi2.jobs.TrainConfig`` and the options its
+task and learner declare (``--help``); an installed torchpi2 runs the same command line as
+``python -m torchpi2``.
 """
 
 import signal
