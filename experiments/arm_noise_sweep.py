@@ -31,7 +31,12 @@ def sweep(
         task = None
         for noise_std in noises:
             config = TrainConfig(
-                task="arm", dof=d, runs=runs, rollouts=rollouts, seed=seed, noise_std=noise_std
+                task="arm",
+                task_options={"dof": d},
+                runs=runs,
+                rollouts=rollouts,
+                seed=seed,
+                noise_std=noise_std,
             )
             job = build(config, task)
             task = job.task

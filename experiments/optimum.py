@@ -69,7 +69,7 @@ def optimise(name: str, runs: int, updates: int, polish: int, seed: int) -> dict
             seed=seed,
             updates=updates,
             learning_rate=LEARNING_RATE[task_name],
-            dof=int(dof) if dof else None,
+            task_options={"dof": int(dof)} if dof else {},
             learner_options={"lr_decay": updates},
         )
     )

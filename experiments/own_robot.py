@@ -47,7 +47,7 @@ def main() -> None:
             seed=args.seed,
             noise_std=args.noise_std,
             progress=False,
-            **OPTIONS,
+            task_options=OPTIONS,
         )
     )
     config, task, learner = job.config, job.task, job.learner

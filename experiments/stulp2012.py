@@ -107,7 +107,6 @@ def learn(
     ``[U + 1, R]`` (:class:`Spectrum`), seconds)."""
     config = TrainConfig(
         task="arm",
-        dof=10,
         learner=learner,
         updates=updates,
         rollouts=10,
@@ -117,7 +116,7 @@ def learn(
         exploration=exploration,
         runs=runs,
         seed=seed,
-        task_options={} if n_basis is None else {"n_basis": n_basis},
+        task_options={"dof": 10} if n_basis is None else {"dof": 10, "n_basis": n_basis},
         learner_options=options,
         progress=False,
     )

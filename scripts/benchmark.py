@@ -292,7 +292,14 @@ def threads_table(repeat: int) -> list[str]:
         "|---|---|---|---|---|---|---|",
     ]
     for task, dof, runs in THREAD_CASES:
-        job = build(TrainConfig(task=task, dof=dof, runs=runs, progress=False))
+        job = build(
+            TrainConfig(
+                task=task,
+                task_options={} if dof is None else {"dof": dof},
+                runs=runs,
+                progress=False,
+            )
+        )
         learner, dmp = job.learner, job.task.dmp
         values = update_values(runs, learner.rollouts, dmp.n_steps, dmp.dof)
 

@@ -29,7 +29,11 @@ from torchpi2.jobs import TrainConfig, build  # noqa: E402
 
 def make_job(dof: int, runs: int, rollouts: int):
     """PI² on the ``dof``-DOF arm with the task's noise, built as ``train.py`` builds it."""
-    return build(TrainConfig(task="arm", dof=dof, runs=runs, rollouts=rollouts, progress=False))
+    return build(
+        TrainConfig(
+            task="arm", task_options={"dof": dof}, runs=runs, rollouts=rollouts, progress=False
+        )
+    )
 
 
 def time_update(dof: int, runs: int, rollouts: int, repeats: int) -> dict[str, float]:

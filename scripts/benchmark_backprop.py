@@ -35,7 +35,9 @@ from torchpi2.jobs import TrainConfig, build  # noqa: E402
 
 def arm_job(learner: str, dof: int, runs: int, seed: int = 0) -> tuple:
     """Task, learner and generator as ``train.py --task arm --dof {dof} --learner {learner}``."""
-    job = build(TrainConfig(task="arm", learner=learner, runs=runs, seed=seed, dof=dof))
+    job = build(
+        TrainConfig(task="arm", learner=learner, runs=runs, seed=seed, task_options={"dof": dof})
+    )
     return job.task, job.learner, job.generator
 
 

@@ -28,7 +28,9 @@ def measure(task: str, dof: int, runs: int) -> None:
     sys.path.insert(0, str(REPO_ROOT))
     from torchpi2.jobs import WORKING_COPIES, TrainConfig, build, update_bytes
 
-    job = build(TrainConfig(task=task, dof=dof or None, runs=runs, progress=False))
+    job = build(
+        TrainConfig(task=task, task_options={"dof": dof} if dof else {}, runs=runs, progress=False)
+    )
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     for _ in range(3):
         job.learner.update(job.task, job.generator)
