@@ -41,9 +41,9 @@ import matplotlib.pyplot as plt
 
 from torchpi2 import protocol, search, sweep_flags
 from torchpi2.defaults import SETTINGS, case, record
-from torchpi2.jobs import accepted_options
 from torchpi2.learners import EXPLORING, LEARNERS
 from torchpi2.logging import TensorBoardLogger
+from torchpi2.options import accepted_options
 from torchpi2.plots import robustness_curves
 from torchpi2.protocol import Budget, Outcome, Setting
 from torchpi2.report import markdown_table
