@@ -47,10 +47,11 @@ from torchpi2.jobs import build
 from torchpi2.logging import TensorBoardLogger
 from torchpi2.plots import arm_paths, stroboscopic_arm
 from torchpi2.report import significant
+from torchpi2.study.spec import ADAPTIVE, GRADIENT
 from torchpi2.tasks import THETA_SCALE
 from torchpi2.tasks.base import EVALUATION_ROLLOUTS
 
-LEARNERS = ("pi2", "reinforce", "gpomdp", "enac", "pi2cma", "pibb", "cmaes")
+LEARNERS = ("pi2", *GRADIENT, *(n for n in ADAPTIVE if n != "pycma"))
 LABELS = {
     "pi2": "PI²",
     "reinforce": "REINFORCE",

@@ -39,12 +39,8 @@ import torch
 from torchpi2 import protocol, report, sweep, sweep_flags
 from torchpi2.jobs import build
 from torchpi2.logging import TensorBoardLogger
+from torchpi2.study.spec import ADAPTIVE, GRADIENT
 from torchpi2.tasks.base import EVALUATION_ROLLOUTS
-
-ADAPTIVE = ("pi2cma", "pibb", "cmaes", "pycma")
-"""The learners that adapt their own exploration, with their one σ₀ (not in the paper; on Figure
-1d's 2 roll-outs per update they cannot estimate a covariance); ``pycma`` is the reference CMA-ES
-itself (``cma``), beside this package's ``cmaes``."""
 
 
 @dataclass(frozen=True)
@@ -59,7 +55,7 @@ FIGURES = {
     "1c": Figure(
         "reach",
         15,
-        ("pi2", "reinforce", "gpomdp", "enac", *ADAPTIVE),
+        ("pi2", *GRADIENT, *ADAPTIVE),
         "PI² outperforms the gradient algorithms by an order of magnitude.",
     ),
     "1d": Figure(
@@ -72,7 +68,7 @@ FIGURES = {
     "2": Figure(
         "viapoint",
         15,
-        ("pi2", "reinforce", "gpomdp", "enac", "power", *ADAPTIVE),
+        ("pi2", *GRADIENT, "power", *ADAPTIVE),
         "PI² outperforms the gradient algorithms by roughly an order of magnitude; PoWER and PI² "
         "have the same performance.",
     ),

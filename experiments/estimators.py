@@ -47,13 +47,13 @@ import torch
 from torchpi2.learners import ENAC, GPOMDP, Backprop, Reinforce
 from torchpi2.learners.core import control_cost
 from torchpi2.learners.exploration import NoiseSampler
-from torchpi2.tasks import Arm, Reach
+from torchpi2.study.spec import TaskSpec
 
 RESULTS = Path(__file__).resolve().parent / "results"
 ESTIMATORS = {"REINFORCE": Reinforce, "GPOMDP": GPOMDP, "eNAC (natural gradient × F)": ENAC}
 ROLLOUTS = (11, 15, 20, 30, 50, 100, 200, 500, 1000)
 """K per estimate; eNAC's per-DOF Fisher matrix needs at least p + 1 = 11."""
-TASKS = {"reach": Reach, "arm:10": lambda: Arm(10)}
+TASKS = (TaskSpec("reach"), TaskSpec("arm", 10))
 MAX_BATCH = 4000
 """Most roll-outs per call (memory: the parameters of a roll-out are [T, d, p])."""
 
@@ -101,8 +101,8 @@ def exact_gradient(task, theta, mode: str) -> torch.Tensor:
     return projected
 
 
-def measure(name: str, mode: str, sigma: float, repeats: int, seed: int) -> dict:
-    task = TASKS[name]()
+def measure(spec: TaskSpec, mode: str, sigma: float, repeats: int, seed: int) -> dict:
+    task = spec.build()
     theta = task.initial_theta()
     exact = exact_gradient(task, theta, mode)
     norm2 = float(exact.square().sum())
@@ -158,15 +158,16 @@ def table(results: dict) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--tasks", nargs="+", choices=sorted(TASKS), default=list(TASKS))
+    keys = [spec.key for spec in TASKS]
+    parser.add_argument("--tasks", nargs="+", choices=sorted(keys), default=keys)
     parser.add_argument("--noise", type=float, default=2.0, help="exploration std σ (θ units)")
     parser.add_argument("--repeats", type=int, default=200, help="estimates per K")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     start = time.perf_counter()
     results = {
-        f"{name}, {mode} exploration": measure(name, mode, args.noise, args.repeats, args.seed)
-        for name in args.tasks
+        f"{spec}, {mode} exploration": measure(spec, mode, args.noise, args.repeats, args.seed)
+        for spec in map(TaskSpec.parse, args.tasks)
         for mode in ("constant", "active")
     }
     RESULTS.mkdir(parents=True, exist_ok=True)

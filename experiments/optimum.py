@@ -31,6 +31,7 @@ from pathlib import Path
 import torch
 
 from torchpi2.jobs import TrainConfig, build
+from torchpi2.study.spec import TaskSpec
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -38,38 +39,47 @@ README_FINAL = {
     # Final noiseless cost (mean over 10 runs, 1000 updates, seed 0) of each learner, as the
     # README's tables report them (Figures 1c, 1d, 2 and the Section 5.3 table).
     "reach (Figure 1c, 15 roll-outs)": (
-        "reach",
+        TaskSpec("reach"),
         {"pi2": 3.995e4, "reinforce": 6.545e4, "gpomdp": 6.379e4, "enac": 6.596e4},
     ),
     "reach (Figure 1d, 2 roll-outs)": (
-        "reach",
+        TaskSpec("reach"),
         {"pi2": 9.579e4, "reinforce": 6.633e4, "gpomdp": 6.51e4},
     ),
     "viapoint (Figure 2)": (
-        "viapoint",
+        TaskSpec("viapoint"),
         {"pi2": 35.63, "reinforce": 6.954, "gpomdp": 6.951, "enac": 4.631, "power": 0.3526},
     ),
-    "arm, 2 DOFs": ("arm:2", {"pi2": 9960, "reinforce": 9930, "gpomdp": 9800, "enac": 21600}),
-    "arm, 10 DOFs": ("arm:10", {"pi2": 2520, "reinforce": 4380, "gpomdp": 4160, "enac": 4960}),
-    "arm, 50 DOFs": ("arm:50", {"pi2": 1010, "reinforce": 2630, "gpomdp": 3800, "enac": 7100}),
+    "arm, 2 DOFs": (
+        TaskSpec("arm", 2),
+        {"pi2": 9960, "reinforce": 9930, "gpomdp": 9800, "enac": 21600},
+    ),
+    "arm, 10 DOFs": (
+        TaskSpec("arm", 10),
+        {"pi2": 2520, "reinforce": 4380, "gpomdp": 4160, "enac": 4960},
+    ),
+    "arm, 50 DOFs": (
+        TaskSpec("arm", 50),
+        {"pi2": 1010, "reinforce": 2630, "gpomdp": 3800, "enac": 7100},
+    ),
 }
-TASKS = ("reach", "viapoint", "arm:2", "arm:10", "arm:50")
+TASKS = tuple(dict.fromkeys(spec for spec, _ in README_FINAL.values()))
+"""The tasks of the tables, in their order."""
 LEARNING_RATE = {"reach": 10.0, "viapoint": 10.0, "arm": 100.0}
 """Adam's initial step: the largest of the probed α ∈ {1, 3, 10, 30, 100} that converged."""
 
 
-def optimise(name: str, runs: int, updates: int, polish: int, seed: int) -> dict:
-    """Adam (``updates``) then L-BFGS (at most ``polish`` iterations) on ``name`` (task[:dof])."""
-    task_name, _, dof = name.partition(":")
+def optimise(spec: TaskSpec, runs: int, updates: int, polish: int, seed: int) -> dict:
+    """Adam (``updates``) then L-BFGS (at most ``polish`` iterations) on the task ``spec``."""
     job = build(
         TrainConfig(
-            task=task_name,
+            task=spec.name,
             learner="backprop",
             runs=runs,
             seed=seed,
             updates=updates,
-            learning_rate=LEARNING_RATE[task_name],
-            dof=int(dof) if dof else None,
+            learning_rate=LEARNING_RATE[spec.name],
+            dof=spec.dof,
             learner_options={"lr_decay": updates},
         )
     )
@@ -97,14 +107,14 @@ def optimise(name: str, runs: int, updates: int, polish: int, seed: int) -> dict
     with torch.no_grad():
         final = learner.noiseless_cost(task, theta)
     result = {
-        "name": name,
+        "name": spec.key,
         "adam": adam,
         "final": final,
         "iterations": lbfgs.state[theta]["n_iter"],
         "seconds": time.perf_counter() - start,
         "newton": None,
     }
-    if task_name == "reach":  # a quadratic: one Newton step from anywhere is the minimiser
+    if spec.name == "reach":  # a quadratic: one Newton step from anywhere is the minimiser
         theta0 = task.initial_theta().flatten()
 
         def cost(flat: torch.Tensor) -> torch.Tensor:
@@ -120,24 +130,25 @@ def fmt(x: float) -> str:
     return f"{x:.4g}"
 
 
-def table(results: dict[str, dict]) -> str:
+def table(results: dict[TaskSpec, dict]) -> str:
+    """The optimum of every task in ``results`` and each learner's final cost divided by it."""
     lines = [
         "| task | optimum (best of runs) | all runs (min – max) | Adam alone (best) | "
         "L-BFGS iterations | time |",
         "|---|---|---|---|---|---|",
     ]
-    for name, r in results.items():
+    for spec, r in results.items():
         lines.append(
-            f"| {name} | {fmt(float(r['final'].min()))} | {fmt(float(r['final'].min()))} – "
+            f"| {spec.key} | {fmt(float(r['final'].min()))} | {fmt(float(r['final'].min()))} – "
             f"{fmt(float(r['final'].max()))} | {fmt(float(r['adam'].min()))} | "
             f"{r['iterations']} | {r['seconds']:.1f} s |"
         )
     lines += ["", "Each learner's final cost (README tables) divided by the optimum:", ""]
     lines += ["| table | optimum | pi2 | reinforce | gpomdp | enac | power |", "|---" * 7 + "|"]
-    for label, (name, finals) in README_FINAL.items():
-        if name not in results:
+    for label, (spec, finals) in README_FINAL.items():
+        if spec not in results:
             continue
-        best = float(results[name]["final"].min())
+        best = float(results[spec]["final"].min())
         cells = []
         for learner in ("pi2", "reinforce", "gpomdp", "enac", "power"):
             if learner not in finals:
@@ -152,7 +163,8 @@ def table(results: dict[str, dict]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS))
+    keys = [spec.key for spec in TASKS]
+    parser.add_argument("--tasks", nargs="+", choices=keys, default=keys)
     parser.add_argument("--runs", type=int, default=10)
     parser.add_argument("--updates", type=int, default=2000, help="Adam updates")
     parser.add_argument("--polish", type=int, default=5000, help="most L-BFGS iterations")
@@ -160,12 +172,12 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=RESULTS / "optimum.md")
     args = parser.parse_args()
     results = {}
-    for name in args.tasks:
-        r = optimise(name, args.runs, args.updates, args.polish, args.seed)
-        results[name] = r
+    for spec in map(TaskSpec.parse, args.tasks):
+        r = optimise(spec, args.runs, args.updates, args.polish, args.seed)
+        results[spec] = r
         extra = f", Newton step from the fit {r['newton']:.6g}" if r["newton"] is not None else ""
         print(
-            f"{name}: optimum {float(r['final'].min()):.6g} (runs {float(r['final'].min()):.6g}"
+            f"{spec}: optimum {float(r['final'].min()):.6g} (runs {float(r['final'].min()):.6g}"
             f" – {float(r['final'].max()):.6g}; Adam alone {float(r['adam'].min()):.6g}; "
             f"{r['iterations']} L-BFGS iterations{extra}; {r['seconds']:.1f} s)",
             flush=True,

@@ -25,6 +25,8 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+from torchpi2.study.spec import TaskSpec
+
 SETTINGS = Path(__file__).with_name("settings.json")
 CRITERIA = ("final", "anytime")
 
@@ -49,17 +51,16 @@ def table(path: Path = SETTINGS) -> dict[str, dict[str, dict[str, dict[str, Any]
 def case(task: str, dof: int | None = None, noise: float = 0.0) -> str:
     """The settings key of a task: ``"arm:10"`` for the 10-DOF arm, ``"viapoint noise 1"`` for
     the via-point with dynamics noise S = 1."""
-    key = task if dof is None else f"{task}:{dof}"
+    key = TaskSpec(task, dof).key
     return key if not noise else f"{key} noise {noise:g}"
 
 
 def tuned_dofs(learner: str, task: str) -> list[int]:
     """The d of every noiseless ``"{task}:{d}"`` case with a row for ``learner``."""
-    return sorted(
-        int(key.split(":")[1])
-        for key, rows in table().items()
-        if key.startswith(f"{task}:") and " " not in key and learner in rows
-    )
+    specs = [
+        TaskSpec.parse(key) for key, rows in table().items() if " " not in key and learner in rows
+    ]
+    return sorted(s.dof for s in specs if s.name == task and s.dof is not None)
 
 
 def nearest_dof(dofs: list[int], dof: int | None) -> int:
