@@ -14,7 +14,7 @@ gradient learner's (REINFORCE, GPOMDP, eNAC), and a final cost no more than PI²
 noise". Reads ``figure_2.json``, ``figure_1c.json`` and ``arm_table.json`` and writes
 ``adaptive_{task}.md`` to ``experiments/results/`` (no learning: run those scripts first).
 ``dog`` instead learns the robot-dog jump (Section 5.4) with PI² and the adaptive learners
-through ``experiments/dog_jump.py`` (30 runs × 100 trials, the task's roll-outs and reuse;
+through :mod:`torchpi2.study.dog` (30 runs × 100 trials, the task's roll-outs and reuse;
 CMA-ES and pycma, on-policy, 10 updates of 10) and reports the jump distance after 100 trials
 (``adaptive_dog.md``).
 """
@@ -25,26 +25,29 @@ import argparse
 import json
 from pathlib import Path
 
-from dog_jump import learn as learn_dog
-from dog_jump import outcome
-
 from torchpi2 import stats
 from torchpi2.learners import LEARNERS, GradientLearner
 from torchpi2.report import interval_cell, markdown_table, rollouts_cell
+from torchpi2.study.dog import learn as learn_dog
+from torchpi2.study.dog import outcome
+from torchpi2.study.spec import ADAPTIVE, TaskSpec
 
-ADAPTIVE = ("pi2cma", "pibb", "cmaes", "pycma")
 GRADIENT = tuple(n for n, c in LEARNERS.items() if issubclass(c, GradientLearner))
-TASKS = ("viapoint", "reach", "arm:2", "arm:10", "arm:50", "dog")
+TASKS = (
+    TaskSpec("viapoint"),
+    TaskSpec("reach"),
+    *(TaskSpec("arm", d) for d in (2, 10, 50)),
+    TaskSpec("dog"),
+)
 SOURCES = {"viapoint": "figure_2.json", "reach": "figure_1c.json", "arm": "arm_table.json"}
-DOG_LEARNERS = ("pi2", "pi2cma", "pibb", "cmaes", "pycma")
+DOG_LEARNERS = ("pi2", *ADAPTIVE)
 DOG_TRIALS = 100
 
 
-def measured(task: str, results: Path) -> tuple[dict, dict]:
+def measured(task: TaskSpec, results: Path) -> tuple[dict, dict]:
     """(meta, {learner key: measures}) of ``task`` from the file its script wrote."""
-    name, _, dof = task.partition(":")
-    data = json.loads((results / SOURCES[name]).read_text())
-    numbers = data["results"][dof] if dof else data["results"]
+    data = json.loads((results / SOURCES[task.name]).read_text())
+    numbers = data["results"] if task.dof is None else data["results"][str(task.dof)]
     return data["meta"], numbers
 
 
@@ -54,7 +57,7 @@ def goal(ours: list[float], bound: list[float]) -> str:
     return stats.verdict(stats.from_json(ours), stats.from_json(bound), "met", "not met")
 
 
-def task_table(task: str, results: Path) -> str:
+def task_table(task: TaskSpec, results: Path) -> str:
     """The goals of the adaptive learners on ``task`` (markdown)."""
     meta, numbers = measured(task, results)
     gradient = {k: v for k, v in numbers.items() if v["learner"] in GRADIENT}
@@ -90,10 +93,10 @@ def task_table(task: str, results: Path) -> str:
     commands = " and ".join(f"`{c}`" for c in meta.get("commands", [meta.get("command")]))
     bound = "—" if fastest is None else f"{fastest}'s {rollouts_cell(numbers[fastest], 100)}"
     lines = [
-        f"### {task}",
+        f"### {task.key}",
         "",
         f"{meta['runs']} runs per learner, {meta['budget']} roll-outs per run (15 per update), "
-        f"seed {meta['seed']}; from {commands} (`{SOURCES[task.partition(':')[0]]}`). "
+        f"seed {meta['seed']}; from {commands} (`{SOURCES[task.name]}`). "
         f"Goals: 100× lower within the fastest gradient learner's roll-outs ({bound}), final "
         f"cost at most PI²'s ({interval_cell(pi2['final'])}); 95 % bootstrap intervals over "
         "runs, a goal met or not met only where they separate.",
@@ -172,20 +175,21 @@ def dog_table(runs: int, seed: int) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS))
+    keys = [t.key for t in TASKS]
+    parser.add_argument("--tasks", nargs="+", choices=keys, default=keys)
     parser.add_argument("--runs", type=int, default=30, help="runs of the dog (the others: read)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="experiments/results")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    for task in args.tasks:
-        if task == "dog":
+    for task in map(TaskSpec.parse, args.tasks):
+        if task.name == "dog":
             text = dog_table(args.runs, args.seed)
             (out / "adaptive_dog.md").write_text(text)
         else:
             text = task_table(task, out)
-            (out / f"adaptive_{task.replace(':', '_')}.md").write_text(text)
+            (out / f"adaptive_{task.label}.md").write_text(text)
         print(text, flush=True)
 
 

@@ -27,11 +27,11 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from dog_jump import learn, outcome
 
 from torchpi2.dmp import Trajectory
 from torchpi2.robots import physics
 from torchpi2.robots import quadruped as qd
+from torchpi2.study.dog import learn, outcome
 from torchpi2.tasks import dog as dg
 from torchpi2.tasks import dog_seed
 from torchpi2.tasks.dog import Dog, jump_cost
