@@ -55,16 +55,14 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import ClassVar
 
+import torch
+from torch import Tensor
+
+from torchpi2.dmp import DMP, Trajectory
+from torchpi2.learners import LEARNERS, Learner
+from torchpi2.tasks.base import Task, theta_weight
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
-if str(REPO_ROOT) not in sys.path:  # run from a checkout without installing the package
-    sys.path.insert(0, str(REPO_ROOT))
-
-import torch  # noqa: E402
-from torch import Tensor  # noqa: E402
-
-from torchpi2.dmp import DMP, Trajectory  # noqa: E402
-from torchpi2.learners import LEARNERS, Learner  # noqa: E402
-from torchpi2.tasks.base import Task, theta_weight  # noqa: E402
 
 LEARNER_NAMES = [n for n, c in LEARNERS.items() if not c.differentiates]
 """Every learner that explores (backprop rolls out one noiseless θ per update)."""

@@ -14,17 +14,11 @@ T" is FK of every time step of the K·R roll-outs, which the cost avoids.
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-if str(REPO_ROOT) not in sys.path:  # run from a checkout without installing the package
-    sys.path.insert(0, str(REPO_ROOT))
+import torch
 
-import torch  # noqa: E402
-from timing import median_ms  # noqa: E402
-
-from torchpi2.jobs import TrainConfig, build  # noqa: E402
+from torchpi2.jobs import TrainConfig, build
+from torchpi2.study.timing import median_ms
 
 
 def make_job(dof: int, runs: int, rollouts: int):

@@ -19,18 +19,12 @@ Both learners run in the same process on the same threads (``--threads``, defaul
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from pathlib import Path
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-if str(REPO_ROOT) not in sys.path:  # run from a checkout without installing the package
-    sys.path.insert(0, str(REPO_ROOT))
+import torch
 
-import torch  # noqa: E402
-from timing import median_ms  # noqa: E402
-
-from torchpi2.jobs import TrainConfig, build  # noqa: E402
+from torchpi2.jobs import TrainConfig, build
+from torchpi2.study.timing import median_ms
 
 
 def arm_job(learner: str, dof: int, runs: int, seed: int = 0) -> tuple:

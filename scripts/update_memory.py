@@ -10,9 +10,7 @@ from __future__ import annotations
 import resource
 import subprocess
 import sys
-from pathlib import Path
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
 CASES = (
     ("viapoint", 0, 4000),
     ("reach", 0, 4000),
@@ -25,7 +23,6 @@ CASES = (
 
 def measure(task: str, dof: int, runs: int) -> None:
     """Print the growth of the peak resident memory over 3 updates, built job excluded."""
-    sys.path.insert(0, str(REPO_ROOT))
     from torchpi2.jobs import WORKING_COPIES, TrainConfig, build, update_bytes
 
     job = build(TrainConfig(task=task, dof=dof or None, runs=runs, progress=False))

@@ -1,9 +1,7 @@
 """PI²-CMA, PI^BB, CMA-ES and pycma: the shared covariance machinery, the reference checks,
 learning."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import pytest
 import torch
@@ -15,16 +13,8 @@ from torchpi2.jobs import TrainConfig, build
 from torchpi2.learners import CMAES, PI2, PI2CMA, PIBB, PyCMA
 from torchpi2.learners.covariance import INITIAL_STD, bound_eigenvalues, weighted_covariance
 from torchpi2.learners.pi2 import path_integral_weights
-
-ROOT = Path(__file__).resolve().parents[1]
-ADAPTIVE = ("pi2cma", "pibb", "cmaes", "pycma")
-
-
-def load_script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from torchpi2.study.cmaes_check import torch_evaluations
+from torchpi2.study.spec import ADAPTIVE
 
 
 def make(name, task, runs=5, seed=0, **overrides):
@@ -164,9 +154,8 @@ def test_cmaes_needs_as_many_evaluations_as_the_pycma_learner(function):
     # Both with their defaults (active CMA), 10-D, same start, step size and population, 4
     # seeded runs each until f ≤ 1e-8; measured ratios 0.98 (sphere) and 0.98 (Rosenbrock).
     pytest.importorskip("cma")
-    check = load_script("check_cmaes")
-    ours = check.torch_evaluations(function, 10, runs=4, max_evals=20_000, active=True)
-    reference = check.torch_evaluations(
+    ours = torch_evaluations(function, 10, runs=4, max_evals=20_000, active=True)
+    reference = torch_evaluations(
         function, 10, runs=4, max_evals=20_000, active=True, learner="pycma"
     )
     ratio = float(torch.tensor(ours).median() / torch.tensor(reference).median())

@@ -279,12 +279,8 @@ def test_readme_summary_is_generated_from_the_results() -> None:
 
 def test_summary_verdicts_separate_only_where_the_intervals_do() -> None:
     from torchpi2.stats import summarise
+    from torchpi2.study.claims import against_gradient
 
-    sys.path.insert(0, str(ROOT / "scripts"))
-    try:
-        from summary import against_gradient
-    finally:
-        sys.path.remove(str(ROOT / "scripts"))
     rng = np.random.default_rng(0)
 
     def learner(final: float, to10: int) -> dict:

@@ -5,7 +5,6 @@ one line."""
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
 import signal
 from pathlib import Path
@@ -13,10 +12,10 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import ROOT
 
 from torchpi2 import protocol, sweep, sweep_flags
 from torchpi2.jobs import TrainConfig, TrainingError
+from torchpi2.study.arguments import positive_int
 from torchpi2.sweep import Engine, SweepInterrupted, run_trials
 
 CONFIG = TrainConfig(task="viapoint", runs=2, updates=6, progress=False)
@@ -84,13 +83,10 @@ def test_bad_sweep_flags_are_one_line(tmp_path, monkeypatch, capsys, argv, messa
 
 
 def test_tune_budget_must_be_positive():
-    spec = importlib.util.spec_from_file_location("tune", ROOT / "experiments" / "tune.py")
-    tune = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tune)
-    assert tune.positive_int("3000") == 3000
+    assert positive_int("3000") == 3000
     for text in ("-5", "0", "abc"):
         with pytest.raises(argparse.ArgumentTypeError, match="must be a positive integer"):
-            tune.positive_int(text)
+            positive_int(text)
 
 
 GRID = [TrainConfig(task="viapoint", noise_std=s, runs=2, updates=30) for s in range(5, 45, 5)]

@@ -1,8 +1,7 @@
-"""Tests of torchpi2.robots (URDF checks, kinematics, IK, generators) and scripts/make_urdf.py."""
+"""Tests of torchpi2.robots (URDF checks, kinematics, IK, generators) and the make_urdf command."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
 from pathlib import Path
 
@@ -18,6 +17,7 @@ from torchpi2.robots import (
     planar_positions,
     position_error,
 )
+from torchpi2.study import make_urdf
 
 REPO = Path(__file__).resolve().parents[1]
 ARM_DOFS = (2, 10, 50)
@@ -121,15 +121,11 @@ def test_generated_arm_structure() -> None:
 
 
 def test_make_urdf_script(tmp_path: Path) -> None:
-    spec = importlib.util.spec_from_file_location("make_urdf", REPO / "scripts" / "make_urdf.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
     out = tmp_path / "sub" / "arm.urdf"
-    assert module.main(["planar-arm", "--dof", "3", "--out", str(out)]) == 0
+    assert make_urdf.main(["planar-arm", "--dof", "3", "--out", str(out)]) == 0
     assert out.read_text(encoding="utf-8") == planar_arm_urdf(3)
     with pytest.raises(SystemExit):
-        module.main(["planar-arm", "--dof", "0", "--out", str(out)])
+        make_urdf.main(["planar-arm", "--dof", "0", "--out", str(out)])
 
 
 # ---------------------------------------------------------------- forward kinematics

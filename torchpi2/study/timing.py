@@ -1,4 +1,4 @@
-"""Timing shared by the benchmark scripts."""
+"""Timing shared by the benchmark scripts (``benchmark_arm.py``, ``benchmark_backprop.py``)."""
 
 from __future__ import annotations
 
