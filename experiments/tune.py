@@ -37,96 +37,19 @@ import sys
 import time
 from pathlib import Path
 
-import matplotlib.pyplot as plt
-
 from torchpi2 import protocol, search, sweep_flags
-from torchpi2.defaults import SETTINGS, case, record
+from torchpi2.defaults import SETTINGS
 from torchpi2.jobs import accepted_options
 from torchpi2.learners import LEARNERS
-from torchpi2.logging import TensorBoardLogger
-from torchpi2.plots import robustness_curves
-from torchpi2.protocol import Budget, Outcome, Setting
-from torchpi2.report import markdown_table
+from torchpi2.protocol import Budget
+from torchpi2.study.arguments import positive_int
+from torchpi2.study.tune_report import NARROWED, Report, write_across, write_report
+from torchpi2.study.tuning import Tuning, choose_across, confirm, label, search_dofs
 from torchpi2.tasks import TASKS
 
 
-def edge_note(learner: str, chosen: Setting, tried: list[Outcome]) -> str:
-    """Which of the chosen setting's knobs still sit on the edge of what was tried."""
-    names = [protocol.main_parameter(learner)]
-    if names[0] == "learning_rate":
-        names.append("noise_std")
-    notes = []
-    for name in names:
-        side = protocol.on_edge(getattr(chosen, name), [getattr(o.setting, name) for o in tried])
-        if side:
-            notes.append(
-                f"{'σ' if name == 'noise_std' else 'α'} at the {('low', 'high')[side > 0]} edge"
-            )
-    return ", ".join(notes) or "inside"
-
-
-ACROSS_DOFS = ("pi2",)
-"""Learners that keep one setting for every d when several ``--dof`` are tuned (the paper's
-point for PI²); the others are tuned per d."""
-
-
-def tune_learners(names, args, dof, search_budget, budget, engine, around=None):
-    """The learners' search at ``dof``, round by round with all learners in one batch of trials
-    per round (narrow for those in ``around``), then each one's finalists at the full budget if
-    the search budget is smaller: ({learner: settings tried}, {learner: settings to select
-    from})."""
-    tried = search.search_all(
-        names, args.task, search_budget, dof, engine=engine, around=around, noise=args.noise
-    )
-    if search_budget == budget:
-        return tried, dict(tried)
-    finals = {
-        name: search.shortlist(
-            name, args.task, tried[name], budget, dof, engine=engine, noise=args.noise
-        )
-        for name in names
-    }
-    return tried, finals
-
-
-def across_dofs(name, args, dofs, finals, budget, engine) -> tuple[Setting, list[list[str]]]:
-    """One setting of ``name`` for every d: its finalists at every d (each candidate run where it
-    was not yet), then :func:`search.select_across`; with the table of the candidates."""
-    candidates = list(dict.fromkeys(o.setting for d in dofs for o in finals[d].get(name, [])))
-    for d in dofs:
-        have = {o.setting for o in finals[d].get(name, [])}
-        missing = [c for c in candidates if c not in have]
-        finals[d][name] = [
-            *finals[d].get(name, []),
-            *protocol.evaluate_all(
-                name,
-                args.task,
-                missing,
-                budget,
-                protocol.SEARCH_RUNS,
-                protocol.SEARCH_SEED,
-                d,
-                engine,
-                "across",
-                noise=args.noise,
-            ),
-        ]
-    cases = {d: finals[d][name] for d in dofs}
-    chosen, gaps = search.select_across(cases), search.gaps_across(cases)
-    rows = []
-    for c in candidates:
-        outcome = {d: next(o for o in finals[d][name] if o.setting == c) for d in dofs}
-        rows.append(
-            [
-                ("**" + c.describe() + "** (chosen)") if c == chosen else c.describe(),
-                *(" / ".join(outcome[d].cells()[1:]) for d in dofs),
-                " · ".join(f"{g:.2f}" for g in gaps[c]),
-            ]
-        )
-    return chosen, rows
-
-
-def main() -> None:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", choices=sorted(TASKS), default="viapoint")
     exploring = sorted(name for name, cls in LEARNERS.items() if not cls.differentiates)
@@ -175,7 +98,11 @@ def main() -> None:
         "train.py reads)",
     )
     sweep_flags.add_arguments(parser)
-    args = parser.parse_args()
+    return parser
+
+
+def plan(parser: argparse.ArgumentParser, args: argparse.Namespace) -> Tuning:
+    """The tuning the checked arguments ask for (``parser.error`` on bad ones)."""
     dofs = args.dof or [None]
     if args.dof is not None and "dof" not in accepted_options(TASKS[args.task]):
         parser.error(f"--dof: task {args.task!r} has no choice of DOFs")
@@ -188,341 +115,61 @@ def main() -> None:
     learners = [
         n for n in args.learners if TASKS[args.task].log_reward or not LEARNERS[n].uses_log_reward
     ]
-    across = [n for n in learners if n in ACROSS_DOFS and len(dofs) > 1]
-    args.noise = args.dynamics_noise
-    suffix = f"_noise_{args.noise:g}" if args.noise else ""
-    labels = {d: (args.task if d is None else f"{args.task}_{d}") + suffix for d in dofs}
-    engine = sweep_flags.engine_from_args(args, f"tune_{'_'.join(labels.values())}")
+    labels = "_".join(label(args.task, d, args.dynamics_noise) for d in dofs)
+    engine = sweep_flags.engine_from_args(args, f"tune_{labels}")
     budget = protocol.budget_for(args.task)
     search_budget = budget if args.budget is None else Budget(args.budget, budget.per_update)
+    return Tuning(
+        args.task, dofs, learners, budget, search_budget, engine, args.narrow, args.dynamics_noise
+    )
+
+
+def main() -> None:
+    parser = build_parser()
+    args = parser.parse_args()
+    tuning = plan(parser, args)
     command = shlex.join(["python", "experiments/tune.py", *sys.argv[1:]])
     if args.robustness_only:
-        robustness_only(args, learners, dofs, labels, budget, engine, command)
+        robustness_only(tuning, Path(args.out), command)
         return
     start = time.perf_counter()
-    tried: dict = {d: {} for d in dofs}
-    finals: dict = {d: {} for d in dofs}
-    pick: dict = {d: {} for d in dofs}
-    for i, d in enumerate(dofs):
-        t0 = time.perf_counter()
-        narrow = d in args.narrow
-        # At a narrow d, a one-setting learner's setting is chosen from the DOFs searched in full.
-        names = [name for name in learners if not (narrow and name in across)]
-        around = None
-        if narrow:
-            before = dofs[i - 1]
-            around = {
-                name: pick[before][name]
-                if name in pick[before]
-                else protocol.select(finals[before][name])[0].setting
-                for name in names
-            }
-        tried[d], finals[d] = tune_learners(names, args, d, search_budget, budget, engine, around)
-        for name in names:
-            if name not in across:
-                pick[d][name] = protocol.select(finals[d][name])[0].setting
-            print(
-                f"{labels[d]} {name}: {len(tried[d][name])} settings"
-                + ("" if name in across else f", chose {pick[d][name].describe()}")
-            )
-        print(f"{labels[d]}: searched, {time.perf_counter() - t0:.0f} s", flush=True)
-    across_rows = {}
-    for name in across:
-        t0 = time.perf_counter()
-        setting, across_rows[name] = across_dofs(name, args, dofs, finals, budget, engine)
-        for d in dofs:
-            pick[d][name] = setting
-        print(
-            f"{name}: one setting for every d, {setting.describe()}, "
-            f"{time.perf_counter() - t0:.0f} s",
-            flush=True,
-        )
-    chosen: dict = {}
-    anytime: dict = {}
-    for d in dofs:
-        scales = (1.0,) if d in args.narrow else protocol.SCALES
-        chosen[d] = search.robustness_all(
-            {name: pick[d][name] for name in learners},
-            args.task,
-            budget,
-            d,
-            engine=engine,
-            scales=scales,
-            noise=args.noise,
-        )
-        anytime[d] = confirm_anytime(
-            args.task, learners, finals[d], chosen[d], budget, d, engine, args.noise
-        )
-        print(f"{labels[d]}: confirmed, {time.perf_counter() - start:.0f} s", flush=True)
+    found = search_dofs(tuning)
+    across_rows = choose_across(tuning, found)
+    chosen, anytime = confirm(tuning, found, start)
     elapsed = time.perf_counter() - start
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    for d in dofs:
+    t = tuning
+    report = Report(out, command, elapsed, t.budget, t.search_budget, t.learners, t.across)
+    for d in t.dofs:
         write_report(
-            out,
-            labels[d],
-            command,
-            elapsed,
-            budget,
-            search_budget,
-            learners,
-            tried[d],
-            finals[d],
+            report,
+            t.label(d),
             chosen[d],
-            anytime[d],
-            across,
-            NARROWED if d in args.narrow else "",
-            case(args.task, d, args.noise),
-            Path(args.settings),
+            tried=found.tried[d],
+            finals=found.finals[d],
+            anytime=anytime[d],
+            remark=NARROWED if d in t.narrow else "",
+            key=t.case(d),
+            settings=Path(args.settings),
         )
-    if across:
-        write_across(out, args.task, dofs, across_rows, command, elapsed, search_budget, budget)
+    if t.across:
+        write_across(report, t.task, t.dofs, across_rows)
     print(f"wall time {elapsed:.0f} s")
 
 
-def write_across(out, task, dofs, rows, command, elapsed, search_budget, budget) -> None:
-    """``protocol_{task}_across.md``: the one-setting learners' candidates at every d."""
-    lines = [
-        f"# Comparison protocol on `{task}`: one setting for every d",
-        "",
-        f"`{command}` took {elapsed:.0f} s. Candidates: each learner's finalists at every d "
-        f"searched in full (search budget {search_budget.rollouts}, then {budget.rollouts} "
-        f"roll-outs per run); each candidate run with the full budget at every d "
-        f"({protocol.SEARCH_RUNS} runs from seed {protocol.SEARCH_SEED}). Rule: among the "
-        "candidates stable at every d, the lowest mean over d of log10(final / the best "
-        "candidate's final at that d).",
-        "",
-    ]
-    for name, table_rows in rows.items():
-        lines += [
-            f"## {name}",
-            "",
-            "Cells: roll-outs to 100× lower / final cost; last column: final ÷ the best at each d.",
-            "",
-            *markdown_table(
-                ["setting", *(f"{d} DOFs" for d in dofs), "÷ best at " + ", ".join(map(str, dofs))],
-                table_rows,
-            ),
-            "",
-        ]
-    (out / f"protocol_{task}_across.md").write_text("\n".join(lines))
-    print("\n".join(lines))
-
-
-NARROWED = (
-    " Narrow search at this d: each learner started from its choice at the previous d "
-    "(refinement and edge extensions only), confirmed without the robustness curve."
-)
-
-
-def robustness_only(args, learners, dofs, labels, budget, engine, command) -> None:
+def robustness_only(tuning: Tuning, out: Path, command: str) -> None:
     """``--robustness-only``: each learner's tuned setting scaled 1/10 … 10×, no search."""
-    start = time.perf_counter()
-    for d in dofs:
-        settings = {name: protocol.tuned_setting(name, args.task, d) for name in learners}
-        chosen = search.robustness_all(settings, args.task, budget, d, engine=engine)
+    t, start = tuning, time.perf_counter()
+    for d in t.dofs:
+        settings = {name: protocol.tuned_setting(name, t.task, d) for name in t.learners}
+        chosen = search.robustness_all(settings, t.task, t.budget, d, engine=t.engine)
         elapsed = time.perf_counter() - start
         remark = " No search: the tuned settings (`torchpi2/settings.json`)."
-        out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        write_report(
-            out, f"{labels[d]}_robustness", command, elapsed, budget, budget, learners, {}, {},
-            chosen, {}, [], remark,
-        )  # fmt: skip
-        print(f"{labels[d]}: {elapsed:.0f} s", flush=True)
-
-
-def confirm_anytime(
-    task, learners, finals, chosen, budget, dof, engine, noise=0.0
-) -> dict[str, Outcome]:
-    """Each learner's best setting by the anytime score among the settings it was selected from
-    (``finals``), confirmed on the reporting seeds where it differs from the final-cost choice
-    (whose confirmation ``chosen`` holds)."""
-    out: dict[str, Outcome] = {}
-    jobs = []
-    for name in learners:
-        confirm = dict(chosen[name])[1.0]
-        pick = protocol.select(finals[name])[1].setting if finals.get(name) else confirm.setting
-        if pick == confirm.setting:
-            out[name] = confirm
-        else:
-            jobs.append((name, pick))
-    outcomes = protocol.evaluate_jobs(
-        jobs,
-        task,
-        budget,
-        protocol.CONFIRM_RUNS,
-        protocol.CONFIRM_SEED,
-        dof,
-        engine,
-        "anytime",
-        noise=noise,
-    )
-    out.update({name: o for (name, _), o in zip(jobs, outcomes, strict=True)})
-    return {name: out[name] for name in learners}
-
-
-def write_report(
-    out,
-    label,
-    command,
-    elapsed,
-    budget,
-    search_budget,
-    learners,
-    tried,
-    finals,
-    chosen,
-    anytime,
-    across,
-    remark,
-    key=None,
-    settings=None,
-) -> None:
-    """``protocol_{label}.md``, the robustness figure and TensorBoard logs of one d, and the rows
-    of both criteria into the settings file ``settings`` under ``key`` (none for a robustness-only
-    run, which chose nothing)."""
-    rows, robust_rows, rows_json, anytime_json, curves = [], [], {}, {}, {}
-    for name in learners:
-        confirm = dict(chosen[name])[1.0]
-        speed_pick = anytime.get(name)
-        same = speed_pick is None or speed_pick.setting == confirm.setting
-        if name in across:
-            note = "one setting for every d"
-        elif name not in tried:
-            note = "—"
-        else:
-            note = edge_note(name, confirm.setting, tried[name])
-        rows.append(
-            [
-                name,
-                confirm.setting.describe(),
-                *confirm.cells(),
-                confirm.anytime_cell(),
-                "same"
-                if same
-                else f"**differs**: {speed_pick.setting.describe()} "
-                f"({' / '.join([*speed_pick.cells(), speed_pick.anytime_cell()])})",
-                note,
-            ]
-        )
-        rows_json[name] = protocol.row(confirm.setting, budget)
-        if speed_pick is not None:
-            anytime_json[name] = protocol.row(speed_pick.setting, budget)
-        if len(chosen[name]) > 1:
-            robust_rows.append([name, *(" / ".join(o.cells()[1:]) for _, o in chosen[name])])
-            curves[name] = chosen[name]
-    lines = [
-        f"# Comparison protocol on `{label}`",
-        "",
-        f"`{command}` took {elapsed:.0f} s. Budget {budget.rollouts} roll-outs per run, "
-        f"{budget.per_update} per update"
-        + (
-            ""
-            if search_budget == budget
-            else f" (search: {search_budget.rollouts}, then each learner's "
-            f"{protocol.FINALISTS} best with the full budget)"
-        )
-        + f"; search {protocol.SEARCH_RUNS} runs from seed {protocol.SEARCH_SEED}, chosen "
-        f"setting confirmed with {protocol.CONFIRM_RUNS} runs from seed {protocol.CONFIRM_SEED}. "
-        "Rules: lowest mean final cost after the budget among stable settings (the setting "
-        "`train.py` runs), and beside it the best mean anytime score (mean log10(cost / start) "
-        "over the budget, lower is better), both confirmed on the confirmation runs." + remark,
-        "",
-        "## Chosen settings (confirmation runs)",
-        "",
-        *markdown_table(
-            [
-                "learner",
-                "setting",
-                "roll-outs to 10× lower",
-                "to 100× lower",
-                "final cost (mean ± std)",
-                "anytime score",
-                "best anytime score (to 10× / 100× / final / anytime)",
-                "grid edge",
-            ],
-            rows,
-        ),
-        "",
-    ]
-    if robust_rows:
-        lines += [
-            "## Robustness: main knob scaled (roll-outs to 100× / final cost)",
-            "",
-            "σ for PI² and PoWER, α for the gradient learners; 10 runs, seed 0.",
-            "",
-            *markdown_table(["learner", *(f"×{s:g}" for s in protocol.SCALES)], robust_rows),
-            "",
-        ]
-    summary = len(lines)
-    lines += ["## Every setting tried (search runs, best first)", ""]
-    for name in learners:
-        if name not in tried:
-            continue
-        ordered = sorted(tried[name], key=lambda o: o.final)
-        lines += [
-            f"### {name}",
-            "",
-            *markdown_table(
-                ["setting", "to 10×", "to 100×", "final cost", "anytime", "time"],
-                [
-                    [o.setting.describe(), *o.cells(), o.anytime_cell(), f"{o.seconds:.2f} s"]
-                    for o in ordered
-                ],
-            ),
-            "",
-        ]
-        if finals[name] is not tried[name]:
-            lines += [
-                f"Finalists with the full budget ({budget.rollouts} roll-outs):",
-                "",
-                *markdown_table(
-                    ["setting", "to 10×", "to 100×", "final cost", "anytime", "time"],
-                    [
-                        [o.setting.describe(), *o.cells(), o.anytime_cell(), f"{o.seconds:.2f} s"]
-                        for o in sorted(finals[name], key=lambda o: o.final)
-                    ],
-                ),
-                "",
-            ]
-    text = "\n".join(lines)
-    (out / f"protocol_{label}.md").write_text(text)
-    if settings is not None:
-        record(
-            key,
-            {n: {"final": r, "anytime": anytime_json.get(n, r)} for n, r in rows_json.items()},
-            settings,
-        )
-    board = TensorBoardLogger(out / "tb" / f"protocol_{label}")
-    if curves:
-        points = {
-            name: [
-                (s, o.rollouts_to(100) if o.stable else None, o.final if o.stable else None)
-                for s, o in pts
-            ]
-            for name, pts in curves.items()
-        }
-        title = f"Robustness on {label}: both criteria around the tuned setting"
-        robustness_curves(points, budget.rollouts, title).savefig(
-            out / f"robustness_{label}.png", dpi=80
-        )
-        plt.close("all")
-        board.log_figure("robustness", robustness_curves(points, budget.rollouts, title), 0)
-    board.log_text("protocol", "\n".join(lines[:summary]))
-    board.close()
-    print("\n".join(lines[:summary]))
-
-
-def positive_int(text: str) -> int:
-    """An argparse type: a positive integer."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
-    return value
+        report = Report(out, command, elapsed, t.budget, t.budget, t.learners)
+        write_report(report, f"{t.label(d)}_robustness", chosen, remark=remark)
+        print(f"{t.label(d)}: {elapsed:.0f} s", flush=True)
 
 
 if __name__ == "__main__":
