@@ -47,7 +47,7 @@ from torchpi2.jobs import build
 from torchpi2.logging import TensorBoardLogger
 from torchpi2.plots import arm_paths, stroboscopic_arm
 from torchpi2.report import significant
-from torchpi2.study.spec import ADAPTIVE, GRADIENT
+from torchpi2.study.spec import ADAPTIVE, GRADIENT, TaskSpec
 from torchpi2.tasks import THETA_SCALE
 from torchpi2.tasks.base import EVALUATION_ROLLOUTS
 
@@ -378,8 +378,9 @@ def main() -> None:
             f", dynamics noise S = {args.dynamics_noise:g}" if args.dynamics_noise else ""
         )
         curves = {label(n): r["curve"] for n, r in results.items() if "(" not in n}
-        report.save_curves(curves, out / f"arm_{d}{suffix}_curves", title)
-        paths_figure(d, results).savefig(out / f"arm_{d}{suffix}_paths.png", dpi=80)
+        stem = TaskSpec("arm", d).label + suffix
+        report.save_curves(curves, out / f"{stem}_curves", title)
+        paths_figure(d, results).savefig(out / f"{stem}_paths.png", dpi=80)
         plt.close("all")
         report.log_curves(board, curves, title, prefix=f"dof_{d}/")
         board.log_figure(f"dof_{d}/paths", paths_figure(d, results), 0)

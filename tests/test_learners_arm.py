@@ -15,7 +15,7 @@ import warnings
 import pytest
 import torch
 
-from torchpi2.defaults import TunedRowWarning, table, tuned
+from torchpi2.defaults import TunedRowWarning, case, table, tuned
 from torchpi2.jobs import TrainConfig, build, fill_defaults
 
 DOF = 10
@@ -54,7 +54,9 @@ def test_tuned_rows_per_dof() -> None:
         for dof in (2, 10, 50):
             row = tuned(name, "arm", dof)
             assert row["noise_std"] > 0 and row["learning_rate"] > 0
-    rows = [json.dumps(table()[f"arm:{d}"]["pi2"]["final"], sort_keys=True) for d in (2, 10, 50)]
+    rows = [
+        json.dumps(table()[case("arm", d)]["pi2"]["final"], sort_keys=True) for d in (2, 10, 50)
+    ]
     assert len(set(rows)) == 1
     row = tuned("pi2", "arm", 2)
     for dof in (2, 10, 50):

@@ -11,6 +11,8 @@ from torchpi2 import protocol, search
 from torchpi2.defaults import table, tuned
 from torchpi2.jobs import TrainConfig, build, fill_defaults
 from torchpi2.protocol import Budget, Outcome, Setting
+from torchpi2.study import tuning
+from torchpi2.study.spec import TaskSpec
 
 
 def test_budget_gives_reusing_settings_more_updates_for_the_same_rollouts():
@@ -210,7 +212,9 @@ def test_the_settings_file_is_what_the_protocol_reports_chose():
     results = Path(__file__).resolve().parents[1] / "experiments" / "results"
     checked = 0
     for key, rows in table().items():
-        label = key.replace(":", "_").replace(" noise ", "_noise_")
+        spec, _, noise = key.partition(" noise ")
+        task = TaskSpec.parse(spec)
+        label = tuning.label(task.name, task.dof, float(noise or 0))
         report = results / f"protocol_{label}.md"
         chosen = chosen_rows(report)
         for learner, criteria in rows.items():
