@@ -37,9 +37,10 @@ from typing import Any
 import numpy as np
 
 from torchpi2 import LEARNERS, TrainConfig, build
-from torchpi2.learners import GradientLearner
+from torchpi2.learners import GRADIENT
 from torchpi2.protocol import Budget, budget_for
 from torchpi2.report import markdown_table, rollouts_until
+from torchpi2.tasks import TASKS
 
 RESULTS = Path(__file__).parent / "results"
 RAW = RESULTS / "gym_reacher_runs"
@@ -64,7 +65,7 @@ def learn(
 ) -> dict[str, Any]:
     """One batch of ``runs`` runs; noiseless costs ``[U + 1, R]`` and roll-outs ``[U + 1]``."""
     cls = LEARNERS[learner]
-    reuse = 5 if cls.supports_reuse else 0
+    reuse = cls.defaults(TASKS["gym"])["reuse"]  # the task's 5 where the learner can reuse
     if learner == "enac":  # its per-DOF Fisher matrix has p + 1 = 11 unknowns
         budget = Budget(budget.rollouts, max(budget.per_update, 11))
     config = TrainConfig(
@@ -139,7 +140,7 @@ def load() -> str:
 def reacher_run(learner: str, runs: int, budget: Budget) -> None:
     """Learn with ``learner`` (after its learning-rate search) and keep the raw result."""
     rate, lines = None, []
-    if issubclass(LEARNERS[learner], GradientLearner):
+    if learner in GRADIENT:
         rate, lines = pick_rate(learner, "Reacher-v5")
     out = learn(learner, "Reacher-v5", budget, runs, 0, 0, rate)
     out = {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in out.items()}

@@ -19,11 +19,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from torchpi2.learners import GRADIENT
 from torchpi2.report import markdown_table
 from torchpi2.stats import Interval, from_json, ratio_interval, verdict
 
 RESULTS = Path(__file__).parent / "results"
-GRADIENT = ("reinforce", "gpomdp", "enac")
 CASES = {
     "via-point (Figure 2)": ("figure_2", None),
     "10-DOF arm (Section 5.3)": ("arm_table", "10"),
