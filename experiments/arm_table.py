@@ -316,7 +316,7 @@ def main() -> None:
     parser.add_argument(
         "--budget",
         type=int,
-        default=protocol.budget_for("arm").rollouts,
+        default=protocol.budget_for("arm").total_rollouts,
         help="roll-outs per run (default: the protocol's, 1000 updates × 15)",
     )
     parser.add_argument("--seed", type=int, default=0)

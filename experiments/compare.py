@@ -191,12 +191,12 @@ def main() -> None:
         report.log_curves(board, curves, title)
         board.log_figure("trajectories", task.figure(movements), 0)
         budget = protocol.budget_for(figure.task, figure.rollouts)
-        rows, numbers = table(results, budget.rollouts, args.runs)
+        rows, numbers = table(results, budget.total_rollouts, args.runs)
         command = shlex.join(["python", "experiments/compare.py", *sys.argv[1:]])
         lines = [
             f"### {title}",
             "",
-            f"{args.runs} runs per learner, {budget.rollouts} roll-outs per run "
+            f"{args.runs} runs per learner, {budget.total_rollouts} roll-outs per run "
             f"({figure.rollouts} per update), seed {args.seed}; `{command}` took "
             f"{elapsed:.0f} s at load {report.load()}. Every learner's final-cost setting, and "
             "its anytime setting where that differs; 95 % bootstrap intervals over runs "
@@ -219,7 +219,7 @@ def main() -> None:
             "task": figure.task,
             "runs": args.runs,
             "seed": args.seed,
-            "budget": budget.rollouts,
+            "budget": budget.total_rollouts,
             "per_update": figure.rollouts,
             "dynamics_noise": args.dynamics_noise,
             "command": command,

@@ -39,7 +39,7 @@ import numpy as np
 from torchpi2 import LEARNERS, TrainConfig, build
 from torchpi2.learners import GRADIENT
 from torchpi2.protocol import Budget, budget_for
-from torchpi2.report import markdown_table, rollouts_until
+from torchpi2.report import markdown_table, mean_rollouts_to
 from torchpi2.tasks import TASKS
 
 RESULTS = Path(__file__).parent / "results"
@@ -67,7 +67,7 @@ def learn(
     cls = LEARNERS[learner]
     reuse = cls.defaults(TASKS["gym"])["reuse"]  # the task's 5 where the learner can reuse
     if learner == "enac":  # its per-DOF Fisher matrix has p + 1 = 11 unknowns
-        budget = Budget(budget.rollouts, max(budget.per_update, 11))
+        budget = Budget(budget.total_rollouts, max(budget.per_update, 11))
     config = TrainConfig(
         task="gym",
         learner=learner,
@@ -167,7 +167,7 @@ def reacher(runs: int, learners: list[str]) -> list[str]:
         c, n = out["costs"], out["rollouts"]
         ratio = c[-1] / c[0]
         at100 = c[min(GOAL_UPDATES, len(c) - 1)] / c[0]
-        hit = rollouts_until(c, n, 1 / GOAL)
+        hit = mean_rollouts_to(c, n, 1 / GOAL)
         lo, hi = bootstrap_ratio(c[-1], finals[best]) if learner in finals else (math.nan,) * 2
         setting = f"σ {out['noise_std']:g}" + (
             f", α {out['learning_rate']:g}" if out["learning_rate"] is not None else ""
@@ -202,7 +202,8 @@ def reacher(runs: int, learners: list[str]) -> list[str]:
     ]
     loads = "; ".join(f"{k} {v['load']}" for k, v in results.items())
     text = [
-        f"Reacher-v5, {runs} runs (env seeds 0-{runs - 1}), {budget.rollouts} roll-outs per run, "
+        f"Reacher-v5, {runs} runs (env seeds 0-{runs - 1}), {budget.total_rollouts} roll-outs per "
+        "run, "
         f"{budget.per_update} per update; best: {best}. Load (1, 5, 15 min) at the end of each "
         f"learner: {loads}.",
         "",

@@ -58,9 +58,9 @@ def outcome(costs, failure=None):
 
 def test_both_criteria_and_stability():
     fast = outcome([[100.0, 100.0], [0.5, 1.5], [0.4, 0.4]])
-    assert fast.rollouts_to(10) == 10 and fast.rollouts_to(100) == 10 and fast.stable
+    assert fast.mean_rollouts_to(10) == 10 and fast.mean_rollouts_to(100) == 10 and fast.stable
     slow = outcome([[100.0], [50.0], [0.01]])
-    assert slow.rollouts_to(100) == 20 and slow.final == pytest.approx(0.01)
+    assert slow.mean_rollouts_to(100) == 20 and slow.final == pytest.approx(0.01)
     assert protocol.select([fast, slow]) == (slow, fast)  # the two criteria disagree
     worse = outcome([[100.0, 100.0], [1.0, 200.0]])
     assert not worse.stable and worse.final == np.inf and worse.cells()[-1].startswith("unstable")
@@ -96,7 +96,7 @@ def test_finalists_are_the_best_of_the_search_rerun_with_the_full_budget():
     ranked = sorted((o for o in tried if o.stable), key=lambda o: o.final)
     assert [o.setting for o in finals] == [o.setting for o in ranked[:2]]
     assert Setting(1e-3) not in [o.setting for o in finals]  # too little noise to move θ
-    assert all(o.rollouts[-1] == 150 and o.costs.shape == (11, 2) for o in finals)
+    assert all(o.total_rollouts[-1] == 150 and o.costs.shape == (11, 2) for o in finals)
 
 
 def test_a_narrow_search_starts_from_the_given_setting():
@@ -122,7 +122,7 @@ def test_viapoint_protocol_on_a_tiny_grid_picks_the_known_winner(monkeypatch):
     by_final, by_speed = protocol.select(tried)
     assert by_final.setting.noise_std == 30.0 and by_speed.setting.noise_std == 30.0
     small = [o for o in tried if o.setting.noise_std == 1e-3]
-    assert all(o.rollouts_to(10) is None for o in small)
+    assert all(o.mean_rollouts_to(10) is None for o in small)
     assert by_final.final < 0.1 * min(o.final for o in small)
     curve = search.robustness_all({"pi2": by_final.setting}, "viapoint", budget, runs=2)["pi2"]
     assert [s for s, _ in curve] == list(protocol.SCALES)
@@ -173,9 +173,9 @@ def test_pi2_default_viapoint_cuts_the_cost_100x_within_the_measured_budget():
             0.0,
         )
         assert hit.stable
-        assert hit.rollouts_to(100) is not None and hit.rollouts_to(100) <= 700
+        assert hit.mean_rollouts_to(100) is not None and hit.mean_rollouts_to(100) <= 700
         assert hit.final < 1.0
-        assert history.total_rollouts[-1] <= protocol.budget_for("viapoint").rollouts
+        assert history.total_rollouts[-1] <= protocol.budget_for("viapoint").total_rollouts
 
 
 def test_all_learners_round_by_round_try_what_each_would_alone(monkeypatch):

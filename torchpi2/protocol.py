@@ -50,7 +50,7 @@ import numpy as np
 from torchpi2.defaults import tuned
 from torchpi2.jobs import TrainConfig, fill_defaults
 from torchpi2.learners import LEARNERS
-from torchpi2.report import rollouts_until
+from torchpi2.report import mean_rollouts_to
 from torchpi2.stats import anytime, std
 from torchpi2.sweep import LOCAL, Engine
 from torchpi2.tasks import TASKS
@@ -99,14 +99,15 @@ class Setting:
 
 @dataclass(frozen=True)
 class Budget:
-    """Roll-outs per run for every setting, and the roll-outs per update K."""
+    """Roll-outs per run for every setting (``total_rollouts``), and the roll-outs per update K
+    (``per_update``)."""
 
-    rollouts: int
+    total_rollouts: int
     per_update: int
 
     def updates(self, reuse: int) -> int:
         """Updates that fit the budget: K roll-outs at first, then K − reuse per update."""
-        return 1 + (self.rollouts - self.per_update) // (self.per_update - reuse)
+        return 1 + (self.total_rollouts - self.per_update) // (self.per_update - reuse)
 
 
 def budget_for(task: str, per_update: int | None = None) -> Budget:
@@ -175,12 +176,12 @@ def row(setting: Setting, budget: Budget) -> dict[str, Any]:
 class Outcome:
     """What one setting did: the learning curve and both criteria.
 
-    ``rollouts`` is ``[U + 1]`` roll-outs per run so far, ``costs`` ``[U + 1, R]`` the noiseless
-    cost per run (initial first), up to the last good update.
+    ``total_rollouts`` is ``[U + 1]`` roll-outs per run so far, ``costs`` ``[U + 1, R]`` the
+    noiseless cost per run (initial first), up to the last good update.
     """
 
     setting: Setting
-    rollouts: np.ndarray
+    total_rollouts: np.ndarray
     costs: np.ndarray
     failure: str | None
     seconds: float
@@ -191,9 +192,9 @@ class Outcome:
         finite = bool(np.isfinite(self.costs).all())
         return self.failure is None and finite and bool((self.costs[-1] < self.costs[0]).all())
 
-    def rollouts_to(self, factor: float) -> int | None:
+    def mean_rollouts_to(self, factor: float) -> int | None:
         """Roll-outs until the mean cost is first ``factor``× below its start (``None``: never)."""
-        return rollouts_until(self.costs, self.rollouts, factor)
+        return mean_rollouts_to(self.costs, self.total_rollouts, factor)
 
     @property
     def final(self) -> float:
@@ -211,7 +212,7 @@ class Outcome:
         setting used; ``inf`` if unstable), lower is better."""
         if not self.stable:
             return math.inf
-        return float(anytime(self.costs, self.rollouts, int(self.rollouts[-1])).mean())
+        return float(anytime(self.costs, self.total_rollouts, int(self.total_rollouts[-1])).mean())
 
     def speed(self) -> tuple[float, float]:
         """Sort key of the speed criterion: the anytime score, then the final cost."""
@@ -224,7 +225,7 @@ class Outcome:
         if not self.stable:
             why = "diverged" if self.failure or not np.isfinite(self.costs).all() else "worse"
             return ["—", "—", f"unstable ({why})"]
-        to10, to100 = self.rollouts_to(10), self.rollouts_to(100)
+        to10, to100 = self.mean_rollouts_to(10), self.mean_rollouts_to(100)
         return [
             "—" if to10 is None else str(to10),
             "—" if to100 is None else str(to100),

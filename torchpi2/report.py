@@ -33,7 +33,7 @@ def curve(history: History) -> Curve:
     return np.asarray(history.total_rollouts), history.costs.cpu().numpy()
 
 
-def rollouts_until(costs: np.ndarray, rollouts: np.ndarray, factor: float) -> int | None:
+def mean_rollouts_to(costs: np.ndarray, rollouts: np.ndarray, factor: float) -> int | None:
     """Roll-outs until the mean cost first falls ``factor``× below its start (``None``: never).
 
     Args:
@@ -44,12 +44,6 @@ def rollouts_until(costs: np.ndarray, rollouts: np.ndarray, factor: float) -> in
     mean = costs.mean(1)
     hit = np.nonzero(mean <= mean[0] / factor)[0]
     return None if hit.size == 0 else int(rollouts[hit[0]])
-
-
-def rollouts_to(costs: np.ndarray, rollouts: np.ndarray, factor: float) -> str:
-    """:func:`rollouts_until` as a table cell ("—" if never)."""
-    hit = rollouts_until(costs, rollouts, factor)
-    return "—" if hit is None else str(hit)
 
 
 def mean_std(values: Sequence[float] | np.ndarray, scale: float = 1.0, digits: int = 3) -> str:

@@ -54,12 +54,12 @@ class Step:
 
     Attributes:
         metrics: the learner's own metrics (floats).
-        rollouts: roll-outs run in all runs (``R × K`` new ones).
+        new_rollouts: roll-outs run in this step, all runs together (``R × K`` new ones).
         seconds: the time spent rolling them out and costing them.
     """
 
     metrics: dict[str, float]
-    rollouts: int
+    new_rollouts: int
     seconds: float
 
 
@@ -210,7 +210,7 @@ class Learner(ABC):
             raise
         metrics: dict[str, Any] = {
             **step.metrics,
-            "time/rollouts_per_s": step.rollouts / max(step.seconds, 1e-9),
+            "time/rollouts_per_s": step.new_rollouts / max(step.seconds, 1e-9),
             "charts/noiseless_cost": float(cost.mean()),
         }
         if logger is not None:

@@ -64,7 +64,8 @@ def write_across(
         f"# Comparison protocol on `{task}`: one setting for every d",
         "",
         f"`{r.command}` took {r.elapsed:.0f} s. Candidates: each learner's finalists at every d "
-        f"searched in full (search budget {r.search_budget.rollouts}, then {r.budget.rollouts} "
+        f"searched in full (search budget {r.search_budget.total_rollouts}, then "
+        f"{r.budget.total_rollouts} "
         f"roll-outs per run); each candidate run with the full budget at every d "
         f"({protocol.SEARCH_RUNS} runs from seed {protocol.SEARCH_SEED}). Rule: among the "
         "candidates stable at every d, the lowest mean over d of log10(final / the best "
@@ -142,12 +143,13 @@ def write_report(
     lines = [
         f"# Comparison protocol on `{label}`",
         "",
-        f"`{r.command}` took {r.elapsed:.0f} s. Budget {r.budget.rollouts} roll-outs per run, "
+        f"`{r.command}` took {r.elapsed:.0f} s. Budget {r.budget.total_rollouts} roll-outs per "
+        "run, "
         f"{r.budget.per_update} per update"
         + (
             ""
             if r.search_budget == r.budget
-            else f" (search: {r.search_budget.rollouts}, then each learner's "
+            else f" (search: {r.search_budget.total_rollouts}, then each learner's "
             f"{protocol.FINALISTS} best with the full budget)"
         )
         + f"; search {protocol.SEARCH_RUNS} runs from seed {protocol.SEARCH_SEED}, chosen "
@@ -202,7 +204,7 @@ def write_report(
         ]
         if finals[name] is not tried[name]:
             lines += [
-                f"Finalists with the full budget ({r.budget.rollouts} roll-outs):",
+                f"Finalists with the full budget ({r.budget.total_rollouts} roll-outs):",
                 "",
                 *markdown_table(
                     ["setting", "to 10×", "to 100×", "final cost", "anytime", "time"],
@@ -225,17 +227,17 @@ def write_report(
     if curves:
         points = {
             name: [
-                (s, o.rollouts_to(100) if o.stable else None, o.final if o.stable else None)
+                (s, o.mean_rollouts_to(100) if o.stable else None, o.final if o.stable else None)
                 for s, o in pts
             ]
             for name, pts in curves.items()
         }
         title = f"Robustness on {label}: both criteria around the tuned setting"
-        robustness_curves(points, r.budget.rollouts, title).savefig(
+        robustness_curves(points, r.budget.total_rollouts, title).savefig(
             r.out / f"robustness_{label}.png", dpi=80
         )
         plt.close("all")
-        board.log_figure("robustness", robustness_curves(points, r.budget.rollouts, title), 0)
+        board.log_figure("robustness", robustness_curves(points, r.budget.total_rollouts, title), 0)
     board.log_text("protocol", "\n".join(lines[:summary]))
     board.close()
     print("\n".join(lines[:summary]))
