@@ -76,7 +76,7 @@ class HeldParams:
         base = self.base[..., None, :, :]
         if self.held is None:
             return base.expand(self.shape)
-        return base + self.held[..., self.segment, :, :] * self.mask[:, None, :]
+        return base + self._held_steps() * self.mask[:, None, :]
 
     def first_step(self) -> Tensor:
         """``[..., d, p]`` θ of the first time step (all of it for parameters constant in time)."""
@@ -89,33 +89,35 @@ class HeldParams:
         """θ_t + offset for an offset ``[..., d, p]`` constant in time."""
         return HeldParams(self.base + offset, self.held, self.segment, self.mask)
 
-    def _along(self, vectors: Tensor) -> Tensor:
-        """``[..., T, d]`` Σ_j held_j m_t,j v_t,j of the held part for vectors ``[T, p]``."""
+    def _held_steps(self) -> Tensor:
+        """``[..., T, d, w]`` the held value of every time step."""
         assert self.held is not None
-        held = self.held[..., self.segment, :, :]  # [..., T, d, w]
-        if held.shape[-1] == 1:
-            return held[..., 0] * (vectors * self.mask).sum(-1)[:, None]
-        return torch.einsum("...tdp,tp->...td", held, vectors * self.mask)
+        return self.held.index_select(-3, self.segment)
 
     def dot(self, vectors: Tensor) -> Tensor:
         """``[..., T, d]`` v_tᵀ θ_t,d for vectors ``[T, p]`` (e.g. the basis g_t)."""
         out = (self.base @ vectors.mT).mT  # [..., T, d]
-        if self.held is not None:
-            out = out + self._along(vectors)
-        return out.expand(*self.batch_shape, *out.shape[-2:])
+        if self.held is None:
+            return out.expand(*self.batch_shape, *out.shape[-2:])
+        held = self._held_steps()  # [..., T, d, w]
+        if held.shape[-1] == 1:  # Σ_j held m_t,j v_t,j = held (m_t · v_t)
+            return torch.addcmul(out, held[..., 0], (vectors * self.mask).sum(-1, keepdim=True))
+        return out + torch.einsum("...tdp,tp->...td", held, vectors * self.mask)
 
     def square_norm(self) -> Tensor:
         """``[..., T, d]`` |θ_t,d|² (``[..., 1, d]`` when constant in time)."""
         sq = self.base.square().sum(-1)[..., None, :]
         if self.held is None:
             return sq
-        held = self.held[..., self.segment, :, :]  # [..., T, d, w]
+        held = self._held_steps()  # [..., T, d, w]
         if held.shape[-1] == 1:
-            cross = held[..., 0] * (self.base @ self.mask.mT).mT  # Σ_j base_j h m_t,j
-            square = held[..., 0].square() * self.mask.square().sum(-1)[:, None]
-        else:
-            cross = (held * self.mask[:, None, :] * self.base[..., None, :, :]).sum(-1)
-            square = (held * self.mask[:, None, :]).square().sum(-1)
+            # |b + h m_t|² = |b|² + h (2 b·m_t + h |m_t|²)
+            h = held[..., 0]
+            twice_cross = 2 * (self.base @ self.mask.mT).mT  # [..., T, d] 2 b·m_t
+            inner = torch.addcmul(twice_cross, h, self.mask.square().sum(-1, keepdim=True))
+            return torch.addcmul(sq, h, inner)
+        cross = (held * self.mask[:, None, :] * self.base[..., None, :, :]).sum(-1)
+        square = (held * self.mask[:, None, :]).square().sum(-1)
         return sq + 2 * cross + square
 
     def total(self, starts: Tensor | None = None) -> Tensor:

@@ -10,7 +10,7 @@ from torch import Tensor
 
 from torchpi2.held import HeldParams
 from torchpi2.learners.base import Learner
-from torchpi2.learners.core import cost_to_go, projection_coefficients
+from torchpi2.learners.core import cost_to_go
 
 H = 10.0
 """Sensitivity of the exponentiated cost, the paper's h (used in all its evaluations)."""
@@ -29,9 +29,9 @@ def path_integral_weights(cost_to_go: Tensor, h: float = H) -> Tensor:
     Returns:
         ``[..., K, T]`` weights that sum to one over ``K``.
     """
-    low = cost_to_go.min(-2, keepdim=True).values
-    span = cost_to_go.max(-2, keepdim=True).values - low
-    scaled = (cost_to_go - low) / torch.where(span > 0, span, torch.ones_like(span))
+    low, high = torch.aminmax(cost_to_go, dim=-2, keepdim=True)
+    span = high - low
+    scaled = (cost_to_go - low) / torch.where(span > 0, span, 1.0)
     return torch.softmax(-h * scaled, dim=-2)
 
 
@@ -45,7 +45,7 @@ def time_weights(kernels: Tensor) -> Tensor:
 
 def weight_entropy(P: Tensor) -> float:
     """Entropy of roll-out weights ``[R, K, ...]`` over ``K``, averaged over the rest."""
-    return float(-(P * P.clamp_min(1e-300).log()).sum(1).mean())
+    return float(torch.special.entr(P).sum(1).mean())
 
 
 class PI2(Learner):
@@ -68,7 +68,7 @@ class PI2(Learner):
         """Projection coefficients c ``[R, K, T, d]`` (M_t ε_t = c_t g_t) and the probability P
         ``[R, K, T]`` of each roll-out per time step, from noise (compact; dense
         ``[R, K, T, d, p]``) and state costs ``[R, K, T]``."""
-        c = projection_coefficients(noise, self.dmp.basis)
+        c = noise.dot(self.dmp.basis) / self._basis_square[:, None]  # projection_coefficients
         S = cost_to_go(self.projected_costs(c, costs))  # [R, K, T]
         return c, path_integral_weights(S, H)
 
@@ -77,13 +77,28 @@ class PI2(Learner):
         # δθ_t = Σ_k P_k M_t ε_t,k = g_t Σ_k P_k c_t,k; its time average (eq. 38) is
         # [δθ]_j = Σ_t a_t,j g_t,j Σ_k P_k c_t,k with a the normalised weights of time_weights.
         weighted = (P[..., None] * c).sum(1)  # [R, T, d]
-        delta = weighted.mT @ (self._time_weights * self.dmp.basis)  # [R, d, p]
+        delta = weighted.mT @ self._time_weighted_basis  # [R, d, p]
         return delta, {"learner/weight_entropy": weight_entropy(P)}
 
     @cached_property
-    def _time_weights(self) -> Tensor:
-        """``[T, p]`` :func:`time_weights` of the DMP's kernels (computed once)."""
-        return time_weights(self.dmp.kernels)
+    def _time_weighted_basis(self) -> Tensor:
+        """``[T, p]`` a_t,j g_t,j: :func:`time_weights` of the DMP's kernels times its basis
+        (computed once)."""
+        return time_weights(self.dmp.kernels) * self.dmp.basis
+
+    @cached_property
+    def _basis_square(self) -> Tensor:
+        """``[T]`` |g_t|² (computed once)."""
+        return self.dmp.basis.square().sum(-1)
+
+    @cached_property
+    def _control(self) -> tuple[Tensor, Tensor] | None:
+        """``None`` without a control cost, else ``[d]`` r_d and ``[T, d]`` ½ r_d |g_t|²
+        (computed once, for :meth:`projected_costs`)."""
+        weight = self.control_weight
+        if not bool(weight.any()):
+            return None
+        return weight, 0.5 * self._basis_square[:, None] * weight
 
     def projected_costs(self, coefficients: Tensor, costs: Tensor) -> Tensor:
         """``[R, K, T]`` r_t = q_t + ½ Σ_d r_d |θ_d + M_t ε_t,d|², the cost-to-go terms of Table 2.
@@ -92,13 +107,13 @@ class PI2(Learner):
             coefficients: ``[R, K, T, d]`` c_t in M_t ε_t = c_t g_t (see projection_coefficients).
             costs: ``[R, K, T]`` state costs q.
 
-        |θ + c g|² = |θ|² + 2 c θᵀg + c² |g|² needs only ``[R, K, T, d]`` tensors.
+        ½ r |θ + c g|² = ½ r |θ|² + c (r θᵀg + ½ r |g|² c) needs only ``[R, K, T, d]`` tensors.
         """
-        if not bool(self.control_weight.any()):
+        if self._control is None:
             return costs
-        basis = self.dmp.basis
-        theta_sq = self.theta.square().sum(-1)[:, None, None]  # [R, 1, 1, d]
-        theta_g = torch.einsum("rdp,tp->rtd", self.theta, basis)[:, None]  # [R, 1, T, d]
-        c = coefficients
-        sq = theta_sq + 2 * c * theta_g + c.square() * basis.square().sum(-1)[:, None]
-        return costs + 0.5 * (sq * self.control_weight).sum(-1)
+        weight, half_g_square = self._control
+        r_theta_g = (self.theta @ self.dmp.basis.mT).mT * weight  # [R, T, d] r_d θ_dᵀg_t
+        inner = torch.addcmul(r_theta_g[:, None], coefficients, half_g_square)  # [R, K, T, d]
+        theta_term = 0.5 * (self.theta.square().sum(-1) @ weight)  # [R] ½ Σ_d r_d |θ_d|²
+        quadratic = torch.linalg.vecdot(coefficients, inner)  # [R, K, T]
+        return (costs + theta_term[:, None, None]) + quadratic
