@@ -212,13 +212,6 @@ class Learner(LearningLoop, ABC):
         if not costs.dtype.is_floating_point:
             raise TypeError(f"costs must be floating point, got {costs.dtype}")
         costs = costs.to(self.theta)
-        bad = ~torch.isfinite(costs)
-        if bool(bad.any()):
-            r, k, t = (int(i) for i in bad.nonzero()[0])
-            raise NonFiniteCostError(
-                f"cost of roll-out {k} (run {r}) is {float(costs[r, k, t])} at time step {t} "
-                f"(t = {float(self.dmp.times[t]):.3f} s); theta left unchanged"
-            )
         std = self.current_std()
         noise, q = exploration.held_noise, costs
         if self._kept is not None:
@@ -227,38 +220,51 @@ class Learner(LearningLoop, ABC):
             q = torch.cat([kept_q, q], dim=1)
         immediate = self.immediate_costs(noise, q)  # [R, K, T] of each roll-out as run
         totals = immediate.sum(-1)  # [R, K]
-        overflow = ~torch.isfinite(totals)
-        if bool(overflow.any()):
-            r, k = (int(i) for i in overflow.nonzero()[0])
-            raise NonFiniteCostError(
-                f"the total cost of roll-out {k} (run {r}) overflows to {float(totals[r, k])}; "
-                "theta left unchanged"
-            )
+        # One sum checks both: a NaN or infinite cost, or an overflowing total, makes it
+        # non-finite (a finite sum that overflows only sends it to the element-wise checks).
+        if not math.isfinite(float(totals.sum())):
+            bad = ~torch.isfinite(costs)
+            if bool(bad.any()):
+                r, k, t = (int(i) for i in bad.nonzero()[0])
+                raise NonFiniteCostError(
+                    f"cost of roll-out {k} (run {r}) is {float(costs[r, k, t])} at time step "
+                    f"{t} (t = {float(self.dmp.times[t]):.3f} s); theta left unchanged"
+                )
+            overflow = ~torch.isfinite(totals)
+            if bool(overflow.any()):
+                r, k = (int(i) for i in overflow.nonzero()[0])
+                raise NonFiniteCostError(
+                    f"the total cost of roll-out {k} (run {r}) overflows to "
+                    f"{float(totals[r, k])}; theta left unchanged"
+                )
         delta, metrics = self._delta(noise, q, immediate)
-        not_finite = ~torch.isfinite(self.theta + delta).flatten(1).all(1)
-        if bool(not_finite.any()):
-            run = int(not_finite.nonzero()[0])
-            raise UpdateError(
-                f"the update of run {run} is not finite (largest |delta theta| "
-                f"{float(delta[run].abs().nan_to_num(math.inf).max()):.3g}); theta left unchanged"
-            )
+        theta = self.theta + delta
+        if not math.isfinite(float(theta.sum())):
+            not_finite = ~torch.isfinite(theta).flatten(1).all(1)
+            if bool(not_finite.any()):
+                run = int(not_finite.nonzero()[0])
+                largest = float(delta[run].abs().nan_to_num(math.inf).max())
+                raise UpdateError(
+                    f"the update of run {run} is not finite (largest |delta theta| "
+                    f"{largest:.3g}); theta left unchanged"
+                )
         if self.reuse:
             best = totals.argsort(dim=1)[:, : self.reuse]
             kept_q = q.gather(1, best[..., None].expand(-1, -1, q.shape[-1]))
             self._kept = (noise.select(best).shift(self.theta[:, None]), kept_q)
-        self.theta = self.theta + delta
+        self.theta = theta
         self.updates += 1
         self.total_rollouts += exploration.held_noise.batch_shape[1]
         self._last_told = weakref.ref(exploration)
-        metrics.update(
-            {
-                "charts/rollout_cost_mean": float(totals.mean()),
-                "charts/rollout_cost_min": float(totals.min(1).values.mean()),
-                "charts/rollout_cost_max": float(totals.max(1).values.mean()),
-                "charts/noise_std": float(explored_mean(std)),
-                "learner/update_norm": float(delta.flatten(1).norm(dim=1).mean()),
-            }
-        )
+        low, high = torch.aminmax(totals, dim=1)
+        scalars = {
+            "charts/rollout_cost_mean": totals.mean(),
+            "charts/rollout_cost_min": low.mean(),
+            "charts/rollout_cost_max": high.mean(),
+            "charts/noise_std": explored_mean(std),
+            "learner/update_norm": delta.flatten(1).norm(dim=1).mean(),
+        }  # stacked: one conversion to floats
+        metrics.update(zip(scalars, torch.stack(list(scalars.values())).tolist(), strict=True))
         return metrics
 
     def _check_exploration(self, exploration: Exploration) -> None:
