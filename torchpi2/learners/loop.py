@@ -55,14 +55,17 @@ class LearningLoop:
         try:
             metrics = self._update(objective, generator)
             cost = metrics["cost"]
-            bad = ~(torch.isfinite(cost) & torch.isfinite(self.theta).flatten(1).all(1))
-            if bool(bad.any()):
-                run = int(bad.nonzero()[0])
-                largest = float(self.theta[run].abs().nan_to_num(math.inf).max())
-                raise UpdateError(
-                    f"theta of run {run} diverged (noiseless cost {float(cost[run])}, largest "
-                    f"|theta| {largest:.3g}); theta left unchanged"
-                )
+            # One sum first: non-finite if any cost or θ is (a finite one that overflows only
+            # sends it to the element-wise check).
+            if not math.isfinite(float(cost.sum() + self.theta.sum())):
+                bad = ~(torch.isfinite(cost) & torch.isfinite(self.theta).flatten(1).all(1))
+                if bool(bad.any()):
+                    run = int(bad.nonzero()[0])
+                    largest = float(self.theta[run].abs().nan_to_num(math.inf).max())
+                    raise UpdateError(
+                        f"theta of run {run} diverged (noiseless cost {float(cost[run])}, "
+                        f"largest |theta| {largest:.3g}); theta left unchanged"
+                    )
         except BaseException:
             self._restore(before)
             raise
