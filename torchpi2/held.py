@@ -7,6 +7,7 @@ step; :class:`~torchpi2.dmp.DMP` rolls it out directly.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import torch
 from torch import Tensor
@@ -52,14 +53,14 @@ class HeldParams:
         segment = torch.arange(T, device=params.device)
         return cls(torch.zeros(params.shape[-2:], **kw), params, segment, torch.ones(T, p, **kw))
 
-    @property
+    @cached_property
     def batch_shape(self) -> torch.Size:
-        """Leading shape, e.g. ``(R, K)``."""
+        """Leading shape, e.g. ``(R, K)`` (computed once: the fields never change)."""
         if self.held is None:
             return self.base.shape[:-2]
         return _broadcast(self.base.shape[:-2], self.held.shape[:-3])
 
-    @property
+    @cached_property
     def shape(self) -> torch.Size:
         """Shape of :meth:`dense`: ``[..., T, d, p]``."""
         return torch.Size((*self.batch_shape, self.segment.numel(), *self.base.shape[-2:]))

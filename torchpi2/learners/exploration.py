@@ -52,6 +52,9 @@ class NoiseSampler:
         self.distinct = mode == "constant" or columns.unique().numel() == columns.numel()
         """Whether every held draw perturbs a basis function of its own."""
         self.dtype, self.device = dmp.dtype, dmp.device
+        self.zero = torch.zeros(dmp.dof, dmp.n_basis, dtype=dmp.dtype, device=dmp.device)
+        """``[d, p]`` the constant part of the ``"active"`` draws (one tensor, never modified: a
+        learner may recognise its own draws by it)."""
 
     def sample(self, batch: tuple[int, ...], std: Tensor, generator: torch.Generator) -> HeldParams:
         """Draw exploration noise.
@@ -76,11 +79,9 @@ class NoiseSampler:
             device=self.device,
         )
         if std.dim() == 2:  # [T, d]: the held draws scaled per step, one "segment" per step
-            per_step = draws[..., self.segment, :, :] * std[:, :, None]  # [*batch, T, d, width]
-            zero = torch.zeros(self.dof, self.n_basis, dtype=self.dtype, device=self.device)
-            return HeldParams(zero, per_step, self.steps, self.mask)
+            per_step = draws.index_select(-3, self.segment) * std[:, :, None]  # [*batch, T, d, w]
+            return HeldParams(self.zero, per_step, self.steps, self.mask)
         draws = draws * std.reshape(-1, 1)
         if self.mode == "constant":
             return HeldParams(draws[..., 0, :, :], None, self.segment, self.mask)
-        zero = torch.zeros(self.dof, self.n_basis, dtype=self.dtype, device=self.device)
-        return HeldParams(zero, draws, self.segment, self.mask)
+        return HeldParams(self.zero, draws, self.segment, self.mask)

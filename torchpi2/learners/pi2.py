@@ -31,7 +31,7 @@ def path_integral_weights(cost_to_go: Tensor, h: float = H) -> Tensor:
     """
     low, high = torch.aminmax(cost_to_go, dim=-2, keepdim=True)
     span = high - low
-    scaled = (cost_to_go - low) / torch.where(span > 0, span, 1.0)
+    scaled = (cost_to_go - low) / span.masked_fill(span == 0, 1.0)
     return torch.softmax(-h * scaled, dim=-2)
 
 
@@ -68,16 +68,76 @@ class PI2(Learner):
         """Projection coefficients c ``[R, K, T, d]`` (M_t ε_t = c_t g_t) and the probability P
         ``[R, K, T]`` of each roll-out per time step, from noise (compact; dense
         ``[R, K, T, d, p]``) and state costs ``[R, K, T]``."""
-        c = noise.dot(self.dmp.basis) / self._basis_square[:, None]  # projection_coefficients
-        S = cost_to_go(self.projected_costs(c, costs))  # [R, K, T]
-        return c, path_integral_weights(S, H)
+        held = self._active_draws(noise)
+        if held is None:
+            c = noise.dot(self.dmp.basis) / self._basis_square[:, None]  # [R, K, T, d]
+            S = cost_to_go(self.projected_costs(c, costs))  # [R, K, T]
+            return c, path_integral_weights(S, H)
+        # The sampler's active draws: ε_t = h_seg(t) m_t, so c_t = h_seg(t) (g_t·m_t) / |g_t|²;
+        # computed as [R, K, d, T] (returned as a view [R, K, T, d]).
+        fixed = self._active
+        c = held * fixed["projection"]  # [R, K, d, T]
+        if self._control is not None:
+            weight, half_g_square = self._control
+            r_theta_g = (self.theta @ fixed["basis_t"]) * weight[:, None]  # [R, d, T]
+            inner = torch.addcmul(r_theta_g[:, None], c, half_g_square.T)  # [R, K, d, T]
+            costs = (costs + self._theta_term()[:, None, None]) + torch.linalg.vecdot(
+                c, inner, dim=-2
+            )
+        return c.mT, path_integral_weights(cost_to_go(costs), H)
+
+    def immediate_costs(self, noise: HeldParams | Tensor, costs: Tensor) -> Tensor:
+        """``[R, K, T]`` immediate cost r_t = q_t + ½ Σ_d r_d |θ_d + ε_t,d|² of each roll-out
+        (:meth:`Learner.immediate_costs`; for the sampler's active draws without their
+        ``[R, K, T, d, p]`` form: ½ r |θ + h m|² = ½ r |θ|² + h (r θᵀm + ½ r |m|² h))."""
+        if self._control is None:
+            return costs
+        held = self._active_draws(noise) if isinstance(noise, HeldParams) else None
+        if held is None:
+            return super().immediate_costs(noise, costs)
+        fixed, weight = self._active, self._control[0]
+        r_theta_m = self.theta.index_select(-1, fixed["active"]) * weight[:, None]  # [R, d, T]
+        inner = torch.addcmul(r_theta_m[:, None], held, fixed["half_r_m_square"])  # [R, K, d, T]
+        theta_term = self._theta_term()[:, None, None]
+        return (costs + theta_term) + torch.linalg.vecdot(held, inner, dim=-2)
+
+    def _active_draws(self, noise: HeldParams) -> Tensor | None:
+        """``[R, K, d, T]`` h_seg(t) of noise drawn by this learner's sampler in its active form
+        (constant part :attr:`~NoiseSampler.zero`, one value along m_t), else ``None``."""
+        sampler = self.sampler
+        if (
+            noise.held is None
+            or noise.base is not sampler.zero
+            or noise.mask is not sampler.mask
+            or noise.held.shape[-1] != 1
+        ):
+            return None
+        return noise.held[..., 0].mT.index_select(-1, noise.segment)
+
+    @cached_property
+    def _active(self) -> dict[str, Tensor]:
+        """Constants of the active draws' products (computed once): ``projection`` ``[T]``
+        (g_t·m_t) / |g_t|², ``basis_t`` ``[p, T]`` g, ``active`` ``[T]`` the basis function of
+        the one-hot m_t (θᵀm_t = θ_active) and ``half_r_m_square`` ``[d, T]`` ½ r_d |m_t|²."""
+        basis, mask = self.dmp.basis, self.sampler.mask
+        fixed = {
+            "projection": (basis * mask).sum(-1) / self._basis_square,
+            "basis_t": basis.T.contiguous(),
+            "active": mask.argmax(-1),
+        }
+        fixed["half_r_m_square"] = 0.5 * self.control_weight[:, None] * mask.square().sum(-1)
+        return fixed
+
+    def _theta_term(self) -> Tensor:
+        """``[R]`` ½ Σ_d r_d |θ_d|²."""
+        return 0.5 * (self.theta.square().sum(-1) @ self.control_weight)
 
     def mean_update(self, c: Tensor, P: Tensor) -> tuple[Tensor, dict[str, float]]:
         """δθ ``[R, d, p]`` (time-averaged Σ_k P_k M_t ε_t,k) and the weight entropy."""
         # δθ_t = Σ_k P_k M_t ε_t,k = g_t Σ_k P_k c_t,k; its time average (eq. 38) is
         # [δθ]_j = Σ_t a_t,j g_t,j Σ_k P_k c_t,k with a the normalised weights of time_weights.
-        weighted = (P[..., None] * c).sum(1)  # [R, T, d]
-        delta = weighted.mT @ self._time_weighted_basis  # [R, d, p]
+        weighted = (P[:, :, None] * c.mT).sum(1)  # [R, d, T]
+        delta = weighted @ self._time_weighted_basis  # [R, d, p]
         return delta, {"learner/weight_entropy": weight_entropy(P)}
 
     @cached_property
@@ -114,6 +174,5 @@ class PI2(Learner):
         weight, half_g_square = self._control
         r_theta_g = (self.theta @ self.dmp.basis.mT).mT * weight  # [R, T, d] r_d θ_dᵀg_t
         inner = torch.addcmul(r_theta_g[:, None], coefficients, half_g_square)  # [R, K, T, d]
-        theta_term = 0.5 * (self.theta.square().sum(-1) @ weight)  # [R] ½ Σ_d r_d |θ_d|²
         quadratic = torch.linalg.vecdot(coefficients, inner)  # [R, K, T]
-        return (costs + theta_term[:, None, None]) + quadratic
+        return (costs + self._theta_term()[:, None, None]) + quadratic
