@@ -262,7 +262,7 @@ class Learner(LearningLoop, ABC):
             "charts/rollout_cost_min": low.mean(),
             "charts/rollout_cost_max": high.mean(),
             "charts/noise_std": explored_mean(std),
-            "learner/update_norm": delta.flatten(1).norm(dim=1).mean(),
+            "learner/update_norm": torch.linalg.vector_norm(delta.flatten(1), dim=1).mean(),
         }  # stacked: one conversion to floats
         metrics.update(zip(scalars, torch.stack(list(scalars.values())).tolist(), strict=True))
         return metrics
