@@ -95,6 +95,13 @@ class HeldParams:
         assert self.held is not None
         return self.held.index_select(-3, self.segment)
 
+    @cached_property
+    def scalar_steps(self) -> Tensor:
+        """``[..., d, T]`` the held scalar of every time step, for held values with ``w`` = 1
+        (computed once)."""
+        assert self.held is not None and self.held.shape[-1] == 1
+        return self.held[..., 0].mT.index_select(-1, self.segment)
+
     def dot(self, vectors: Tensor) -> Tensor:
         """``[..., T, d]`` v_tᵀ θ_t,d for vectors ``[T, p]`` (e.g. the basis g_t)."""
         out = (self.base @ vectors.mT).mT  # [..., T, d]

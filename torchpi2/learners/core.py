@@ -87,7 +87,7 @@ def control_cost(params: Tensor, weight: Tensor) -> Tensor:
     Returns:
         ``[...]`` cost.
     """
-    return 0.5 * (params.square().sum(-1) @ weight)
+    return 0.5 * (params.square().sum(-1) * weight).sum(-1)
 
 
 def projection_coefficients(noise: Tensor | HeldParams, basis: Tensor) -> Tensor:

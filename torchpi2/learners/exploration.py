@@ -19,6 +19,18 @@ from torchpi2.held import HeldParams
 MODES = ("active", "constant")
 
 
+_ZEROS: dict[tuple[int, int, torch.dtype, torch.device], Tensor] = {}
+
+
+def shared_zero(dof: int, n_basis: int, dtype: torch.dtype, device: torch.device) -> Tensor:
+    """``[d, p]`` zeros, one tensor per shape, dtype and device, never modified: every sampler's
+    ``"active"`` draws have it as their constant part, so a learner can tell them apart."""
+    key = (dof, n_basis, dtype, torch.device(device))
+    if key not in _ZEROS:
+        _ZEROS[key] = torch.zeros(dof, n_basis, dtype=dtype, device=device)
+    return _ZEROS[key]
+
+
 class NoiseSampler:
     """Draws ε for one DMP set, in the compact form :class:`~torchpi2.held.HeldParams`.
 
@@ -52,9 +64,8 @@ class NoiseSampler:
         self.distinct = mode == "constant" or columns.unique().numel() == columns.numel()
         """Whether every held draw perturbs a basis function of its own."""
         self.dtype, self.device = dmp.dtype, dmp.device
-        self.zero = torch.zeros(dmp.dof, dmp.n_basis, dtype=dmp.dtype, device=dmp.device)
-        """``[d, p]`` the constant part of the ``"active"`` draws (one tensor, never modified: a
-        learner may recognise its own draws by it)."""
+        self.zero = shared_zero(dmp.dof, dmp.n_basis, dmp.dtype, dmp.device)
+        """``[d, p]`` the constant part of the ``"active"`` draws (:func:`shared_zero`)."""
 
     def sample(self, batch: tuple[int, ...], std: Tensor, generator: torch.Generator) -> HeldParams:
         """Draw exploration noise.

@@ -43,6 +43,13 @@ def time_weights(kernels: Tensor) -> Tensor:
     return weight / weight.sum(0)
 
 
+def per_run(x: Tensor, matrix: Tensor) -> Tensor:
+    """``[R, a, c]`` x_r @ matrix for ``x`` ``[R, a, b]`` and ``matrix`` ``[b, c]``, one product
+    per run (a batched product, not one ``[R·a, b]`` matrix product: each run's result is then
+    bit for bit the same whatever the other runs hold)."""
+    return torch.bmm(x, matrix.expand(x.shape[0], *matrix.shape))
+
+
 def weight_entropy(P: Tensor) -> float:
     """Entropy of roll-out weights ``[R, K, ...]`` over ``K``, averaged over the rest."""
     return float(torch.special.entr(P).sum(1).mean())
@@ -79,7 +86,7 @@ class PI2(Learner):
         c = held * fixed["projection"]  # [R, K, d, T]
         if self._control is not None:
             weight, half_g_square = self._control
-            r_theta_g = (self.theta @ fixed["basis_t"]) * weight[:, None]  # [R, d, T]
+            r_theta_g = per_run(self.theta, fixed["basis_t"]) * weight[:, None]  # [R, d, T]
             inner = torch.addcmul(r_theta_g[:, None], c, half_g_square.T)  # [R, K, d, T]
             costs = (costs + self._theta_term()[:, None, None]) + torch.linalg.vecdot(
                 c, inner, dim=-2
@@ -102,17 +109,15 @@ class PI2(Learner):
         return (costs + theta_term) + torch.linalg.vecdot(held, inner, dim=-2)
 
     def _active_draws(self, noise: HeldParams) -> Tensor | None:
-        """``[R, K, d, T]`` h_seg(t) of noise drawn by this learner's sampler in its active form
-        (constant part :attr:`~NoiseSampler.zero`, one value along m_t), else ``None``."""
+        """``[R, K, d, T]`` h_seg(t) of noise drawn in this learner's active form (constant part
+        :func:`~torchpi2.learners.exploration.shared_zero`, one value along this sampler's
+        m_t), else ``None``."""
         sampler = self.sampler
-        if (
-            noise.held is None
-            or noise.base is not sampler.zero
-            or noise.mask is not sampler.mask
-            or noise.held.shape[-1] != 1
-        ):
+        if noise.held is None or noise.base is not sampler.zero or noise.held.shape[-1] != 1:
             return None
-        return noise.held[..., 0].mT.index_select(-1, noise.segment)
+        if noise.mask is not sampler.mask and not torch.equal(noise.mask, sampler.mask):
+            return None
+        return noise.scalar_steps  # computed once for the immediate and the projected costs
 
     @cached_property
     def _active(self) -> dict[str, Tensor]:
@@ -130,14 +135,14 @@ class PI2(Learner):
 
     def _theta_term(self) -> Tensor:
         """``[R]`` ½ Σ_d r_d |θ_d|²."""
-        return 0.5 * (self.theta.square().sum(-1) @ self.control_weight)
+        return 0.5 * (self.theta.square().sum(-1) * self.control_weight).sum(-1)
 
     def mean_update(self, c: Tensor, P: Tensor) -> tuple[Tensor, dict[str, float]]:
         """δθ ``[R, d, p]`` (time-averaged Σ_k P_k M_t ε_t,k) and the weight entropy."""
         # δθ_t = Σ_k P_k M_t ε_t,k = g_t Σ_k P_k c_t,k; its time average (eq. 38) is
         # [δθ]_j = Σ_t a_t,j g_t,j Σ_k P_k c_t,k with a the normalised weights of time_weights.
         weighted = (P[:, :, None] * c.mT).sum(1)  # [R, d, T]
-        delta = weighted @ self._time_weighted_basis  # [R, d, p]
+        delta = per_run(weighted, self._time_weighted_basis)  # [R, d, p]
         return delta, {"learner/weight_entropy": weight_entropy(P)}
 
     @cached_property
@@ -172,7 +177,7 @@ class PI2(Learner):
         if self._control is None:
             return costs
         weight, half_g_square = self._control
-        r_theta_g = (self.theta @ self.dmp.basis.mT).mT * weight  # [R, T, d] r_d θ_dᵀg_t
+        r_theta_g = per_run(self.theta, self.dmp.basis.mT).mT * weight  # [R, T, d] r_d θ_dᵀg_t
         inner = torch.addcmul(r_theta_g[:, None], coefficients, half_g_square)  # [R, K, T, d]
         quadratic = torch.linalg.vecdot(coefficients, inner)  # [R, K, T]
         return (costs + self._theta_term()[:, None, None]) + quadratic
