@@ -85,12 +85,11 @@ class PI2(Learner):
         fixed = self._active
         c = held * fixed["projection"]  # [R, K, d, T]
         if self._control is not None:
-            weight, half_g_square = self._control
-            r_theta_g = per_run(self.theta, fixed["basis_t"]) * weight[:, None]  # [R, d, T]
-            inner = torch.addcmul(r_theta_g[:, None], c, half_g_square.T)  # [R, K, d, T]
-            costs = (costs + self._theta_term()[:, None, None]) + torch.linalg.vecdot(
-                c, inner, dim=-2
-            )
+            # The projected costs without ½ r|θ|², the same for every roll-out: it cancels in
+            # the weights' normalisation (S - min_k S) / (max_k S - min_k S).
+            r_theta_g = per_run(self.theta, fixed["basis_t"]) * fixed["weight"]  # [R, d, T]
+            inner = torch.addcmul(r_theta_g[:, None], c, fixed["half_r_g_square"])
+            costs = costs + torch.linalg.vecdot(c, inner, dim=-2)  # [R, K, T]
         return c.mT, path_integral_weights(cost_to_go(costs), H)
 
     def immediate_costs(self, noise: HeldParams | Tensor, costs: Tensor) -> Tensor:
@@ -102,8 +101,8 @@ class PI2(Learner):
         held = self._active_draws(noise) if isinstance(noise, HeldParams) else None
         if held is None:
             return super().immediate_costs(noise, costs)
-        fixed, weight = self._active, self._control[0]
-        r_theta_m = self.theta.index_select(-1, fixed["active"]) * weight[:, None]  # [R, d, T]
+        fixed = self._active
+        r_theta_m = self.theta.index_select(-1, fixed["active"]) * fixed["weight"]  # [R, d, T]
         inner = torch.addcmul(r_theta_m[:, None], held, fixed["half_r_m_square"])  # [R, K, d, T]
         theta_term = self._theta_term()[:, None, None]
         return (costs + theta_term) + torch.linalg.vecdot(held, inner, dim=-2)
@@ -123,19 +122,24 @@ class PI2(Learner):
     def _active(self) -> dict[str, Tensor]:
         """Constants of the active draws' products (computed once): ``projection`` ``[T]``
         (g_t·m_t) / |g_t|², ``basis_t`` ``[p, T]`` g, ``active`` ``[T]`` the basis function of
-        the one-hot m_t (θᵀm_t = θ_active) and ``half_r_m_square`` ``[d, T]`` ½ r_d |m_t|²."""
+        the one-hot m_t (θᵀm_t = θ_active), ``weight`` ``[d, 1]`` r_d, ``half_r_m_square`` and
+        ``half_r_g_square`` ``[d, T]`` ½ r_d |m_t|² and ½ r_d |g_t|²."""
         basis, mask = self.dmp.basis, self.sampler.mask
         fixed = {
             "projection": (basis * mask).sum(-1) / self._basis_square,
             "basis_t": basis.T.contiguous(),
             "active": mask.argmax(-1),
         }
-        fixed["half_r_m_square"] = 0.5 * self.control_weight[:, None] * mask.square().sum(-1)
+        weight = self.control_weight[:, None]  # [d, 1]
+        fixed["weight"] = weight
+        fixed["half_r_m_square"] = 0.5 * weight * mask.square().sum(-1)
+        fixed["half_r_g_square"] = 0.5 * weight * self._basis_square
         return fixed
 
     def _theta_term(self) -> Tensor:
         """``[R]`` ½ Σ_d r_d |θ_d|²."""
-        return 0.5 * (self.theta.square().sum(-1) * self.control_weight).sum(-1)
+        assert self._control is not None
+        return (self.theta.square().sum(-1) * self._control[2]).sum(-1)
 
     def mean_update(self, c: Tensor, P: Tensor) -> tuple[Tensor, dict[str, float]]:
         """δθ ``[R, d, p]`` (time-averaged Σ_k P_k M_t ε_t,k) and the weight entropy."""
@@ -157,13 +161,13 @@ class PI2(Learner):
         return self.dmp.basis.square().sum(-1)
 
     @cached_property
-    def _control(self) -> tuple[Tensor, Tensor] | None:
-        """``None`` without a control cost, else ``[d]`` r_d and ``[T, d]`` ½ r_d |g_t|²
-        (computed once, for :meth:`projected_costs`)."""
+    def _control(self) -> tuple[Tensor, Tensor, Tensor] | None:
+        """``None`` without a control cost, else ``[d]`` r_d, ``[T, d]`` ½ r_d |g_t|² and
+        ``[d]`` ½ r_d (computed once, for :meth:`projected_costs`)."""
         weight = self.control_weight
         if not bool(weight.any()):
             return None
-        return weight, 0.5 * self._basis_square[:, None] * weight
+        return weight, 0.5 * self._basis_square[:, None] * weight, 0.5 * weight
 
     def projected_costs(self, coefficients: Tensor, costs: Tensor) -> Tensor:
         """``[R, K, T]`` r_t = q_t + ½ Σ_d r_d |θ_d + M_t ε_t,d|², the cost-to-go terms of Table 2.
@@ -176,7 +180,7 @@ class PI2(Learner):
         """
         if self._control is None:
             return costs
-        weight, half_g_square = self._control
+        weight, half_g_square, _ = self._control
         r_theta_g = per_run(self.theta, self.dmp.basis.mT).mT * weight  # [R, T, d] r_d θ_dᵀg_t
         inner = torch.addcmul(r_theta_g[:, None], coefficients, half_g_square)  # [R, K, T, d]
         quadratic = torch.linalg.vecdot(coefficients, inner)  # [R, K, T]
