@@ -123,7 +123,8 @@ class PI2(Learner):
         """Constants of the active draws' products (computed once): ``projection`` ``[T]``
         (g_t·m_t) / |g_t|², ``basis_t`` ``[p, T]`` g, ``active`` ``[T]`` the basis function of
         the one-hot m_t (θᵀm_t = θ_active), ``weight`` ``[d, 1]`` r_d, ``half_r_m_square`` and
-        ``half_r_g_square`` ``[d, T]`` ½ r_d |m_t|² and ½ r_d |g_t|²."""
+        ``half_r_g_square`` ``[d, T]`` ½ r_d |m_t|² and ½ r_d |g_t|². The sampler's m_t is
+        one-hot wherever its draws hold one value per DOF (active mode, or p = 1)."""
         basis, mask = self.dmp.basis, self.sampler.mask
         fixed = {
             "projection": (basis * mask).sum(-1) / self._basis_square,
