@@ -15,6 +15,8 @@ from torch import Tensor
 
 def _broadcast(a: torch.Size, b: torch.Size) -> torch.Size:
     """The broadcast of two shapes (``torch.broadcast_shapes`` costs more than the products)."""
+    if not a or a == b:  # the common cases: a constant part shared by the batch, or one shape
+        return torch.Size(b)
     n = max(len(a), len(b))
     a, b = (1,) * (n - len(a)) + tuple(a), (1,) * (n - len(b)) + tuple(b)
     if any(x != y and 1 not in (x, y) for x, y in zip(a, b, strict=True)):
