@@ -136,6 +136,8 @@ class DMP:
         self.times = (steps + 1) * dt
         """``[T]`` time in seconds of the recorded states."""
         self._build_response()
+        self._along: tuple[Tensor, Tensor] | None = None
+        """The last held parameters' mask and its :meth:`HeldParams.along` the basis."""
 
     @property
     def dof(self) -> int:
@@ -202,7 +204,9 @@ class DMP:
                     f"parameters must have T={self.n_steps} time steps, "
                     f"got {params.segment.numel()}"
                 )
-            return params.dot(self.basis) * self.amplitude
+            if self._along is None or self._along[0] is not params.mask:
+                self._along = (params.mask, params.along(self.basis))  # one mask per sampler
+            return params.dot(self.basis, self._along[1]) * self.amplitude
         if params.dim() < 3 or params.shape[-2:] != (self.dof, self.n_basis):
             raise ValueError(
                 f"parameters must be [..., T, d={self.dof}, p={self.n_basis}], "

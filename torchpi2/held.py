@@ -104,15 +104,21 @@ class HeldParams:
         assert self.held is not None and self.held.shape[-1] == 1
         return self.held[..., 0].mT.index_select(-1, self.segment)
 
-    def dot(self, vectors: Tensor) -> Tensor:
-        """``[..., T, d]`` v_tᵀ θ_t,d for vectors ``[T, p]`` (e.g. the basis g_t)."""
+    def dot(self, vectors: Tensor, along: Tensor | None = None) -> Tensor:
+        """``[..., T, d]`` v_tᵀ θ_t,d for vectors ``[T, p]`` (e.g. the basis g_t); ``along``:
+        ``[T, 1]`` m_t · v_t where the caller has it (:meth:`along`), else computed here."""
         out = (self.base @ vectors.mT).mT  # [..., T, d]
         if self.held is None:
             return out.expand(*self.batch_shape, *out.shape[-2:])
         held = self._held_steps()  # [..., T, d, w]
         if held.shape[-1] == 1:  # Σ_j held m_t,j v_t,j = held (m_t · v_t)
-            return torch.addcmul(out, held[..., 0], (vectors * self.mask).sum(-1, keepdim=True))
+            along = self.along(vectors) if along is None else along
+            return torch.addcmul(out, held[..., 0], along)
         return out + torch.einsum("...tdp,tp->...td", held, vectors * self.mask)
+
+    def along(self, vectors: Tensor) -> Tensor:
+        """``[T, 1]`` m_t · v_t for vectors ``[T, p]``."""
+        return (vectors * self.mask).sum(-1, keepdim=True)
 
     def square_norm(self) -> Tensor:
         """``[..., T, d]`` |θ_t,d|² (``[..., 1, d]`` when constant in time)."""
