@@ -104,3 +104,16 @@ def test_a_step_that_overflows_theta_is_refused_before_it_is_taken():
     with pytest.raises(UpdateError, match="not finite"):
         job.learner.update(job.task, job.generator)
     assert torch.equal(job.learner.theta, theta)
+
+
+def test_finite_totals_whose_sum_overflows_are_not_a_failure():
+    # The checks first sum all totals; a sum that overflows only sends them to the element-wise
+    # checks, which find every cost and total finite.
+    job = build(TrainConfig(runs=2, updates=3))
+    T = job.task.dmp.n_steps
+
+    def large(params):
+        return torch.full((2, 15, T), 1e307 / T, dtype=torch.float64)
+
+    metrics = job.learner.update(large, job.generator)
+    assert job.learner.updates == 1 and metrics["charts/rollout_cost_mean"] > 9e306

@@ -126,3 +126,25 @@ def test_a_plain_callable_objective_gets_dense_parameters():
     learner = PI2(dmp, dmp.fit_minimum_jerk(), rollouts=4, noise_std=5.0)
     learner.update(objective, torch.Generator().manual_seed(0))
     assert isinstance(seen[0], torch.Tensor) and seen[0].shape == (1, 4, dmp.n_steps, 1, 10)
+
+
+@pytest.mark.parametrize("per_step", [False, True])
+def test_pi2_active_path_equals_the_general_one(per_step):
+    # PI² computes its own sampler's active draws on [R, K, d, T] tensors; the same noise in
+    # the general form (HeldParams.wrap of its dense values) must give the same costs and weights.
+    dmp, _ = draw("active")
+    std = torch.linspace(1.0, 3.0, 3, dtype=F64)
+    if per_step:
+        std = std.expand(dmp.n_steps, -1).clone()
+        std[:10] = 0.0
+    pi2 = PI2(dmp, dmp.fit_minimum_jerk().expand(2, -1, -1), rollouts=5, noise_std=std)
+    pi2.control_weight = torch.tensor([1e-3, 0.0, 2e-3], dtype=F64)
+    noise = pi2.ask(torch.Generator().manual_seed(4)).held_noise
+    assert pi2._active_draws(noise) is not None
+    general = HeldParams.wrap(noise.dense())
+    assert pi2._active_draws(general) is None
+    q = dmp.rollout(noise.shift(pi2.theta[:, None])).acceleration.square().sum(-1)
+    assert close(pi2.immediate_costs(noise, q), pi2.immediate_costs(general, q))
+    (c, P), (c_general, P_general) = pi2.probabilities(noise, q), pi2.probabilities(general, q)
+    assert close(c, c_general) and close(P, P_general)
+    assert close(pi2.mean_update(c, P)[0], pi2.mean_update(c_general, P_general)[0])
