@@ -7,6 +7,7 @@ step; :class:`~torchpi2.dmp.DMP` rolls it out directly.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import torch
 from torch import Tensor
@@ -14,6 +15,8 @@ from torch import Tensor
 
 def _broadcast(a: torch.Size, b: torch.Size) -> torch.Size:
     """The broadcast of two shapes (``torch.broadcast_shapes`` costs more than the products)."""
+    if not a or a == b:  # the common cases: a constant part shared by the batch, or one shape
+        return torch.Size(b)
     n = max(len(a), len(b))
     a, b = (1,) * (n - len(a)) + tuple(a), (1,) * (n - len(b)) + tuple(b)
     if any(x != y and 1 not in (x, y) for x, y in zip(a, b, strict=True)):
@@ -52,14 +55,14 @@ class HeldParams:
         segment = torch.arange(T, device=params.device)
         return cls(torch.zeros(params.shape[-2:], **kw), params, segment, torch.ones(T, p, **kw))
 
-    @property
+    @cached_property
     def batch_shape(self) -> torch.Size:
-        """Leading shape, e.g. ``(R, K)``."""
+        """Leading shape, e.g. ``(R, K)`` (computed once: the fields never change)."""
         if self.held is None:
             return self.base.shape[:-2]
         return _broadcast(self.base.shape[:-2], self.held.shape[:-3])
 
-    @property
+    @cached_property
     def shape(self) -> torch.Size:
         """Shape of :meth:`dense`: ``[..., T, d, p]``."""
         return torch.Size((*self.batch_shape, self.segment.numel(), *self.base.shape[-2:]))
@@ -76,7 +79,7 @@ class HeldParams:
         base = self.base[..., None, :, :]
         if self.held is None:
             return base.expand(self.shape)
-        return base + self.held[..., self.segment, :, :] * self.mask[:, None, :]
+        return base + self._held_steps() * self.mask[:, None, :]
 
     def first_step(self) -> Tensor:
         """``[..., d, p]`` θ of the first time step (all of it for parameters constant in time)."""
@@ -89,33 +92,48 @@ class HeldParams:
         """θ_t + offset for an offset ``[..., d, p]`` constant in time."""
         return HeldParams(self.base + offset, self.held, self.segment, self.mask)
 
-    def _along(self, vectors: Tensor) -> Tensor:
-        """``[..., T, d]`` Σ_j held_j m_t,j v_t,j of the held part for vectors ``[T, p]``."""
+    def _held_steps(self) -> Tensor:
+        """``[..., T, d, w]`` the held value of every time step."""
         assert self.held is not None
-        held = self.held[..., self.segment, :, :]  # [..., T, d, w]
-        if held.shape[-1] == 1:
-            return held[..., 0] * (vectors * self.mask).sum(-1)[:, None]
-        return torch.einsum("...tdp,tp->...td", held, vectors * self.mask)
+        return self.held.index_select(-3, self.segment)
 
-    def dot(self, vectors: Tensor) -> Tensor:
-        """``[..., T, d]`` v_tᵀ θ_t,d for vectors ``[T, p]`` (e.g. the basis g_t)."""
+    @cached_property
+    def scalar_steps(self) -> Tensor:
+        """``[..., d, T]`` the held scalar of every time step, for held values with ``w`` = 1
+        (computed once)."""
+        assert self.held is not None and self.held.shape[-1] == 1
+        return self.held[..., 0].mT.index_select(-1, self.segment)
+
+    def dot(self, vectors: Tensor, along: Tensor | None = None) -> Tensor:
+        """``[..., T, d]`` v_tᵀ θ_t,d for vectors ``[T, p]`` (e.g. the basis g_t); ``along``:
+        ``[T, 1]`` m_t · v_t where the caller has it (:meth:`along`), else computed here."""
         out = (self.base @ vectors.mT).mT  # [..., T, d]
-        if self.held is not None:
-            out = out + self._along(vectors)
-        return out.expand(*self.batch_shape, *out.shape[-2:])
+        if self.held is None:
+            return out.expand(*self.batch_shape, *out.shape[-2:])
+        held = self._held_steps()  # [..., T, d, w]
+        if held.shape[-1] == 1:  # Σ_j held m_t,j v_t,j = held (m_t · v_t)
+            along = self.along(vectors) if along is None else along
+            return torch.addcmul(out, held[..., 0], along)
+        return out + torch.einsum("...tdp,tp->...td", held, vectors * self.mask)
+
+    def along(self, vectors: Tensor) -> Tensor:
+        """``[T, 1]`` m_t · v_t for vectors ``[T, p]``."""
+        return (vectors * self.mask).sum(-1, keepdim=True)
 
     def square_norm(self) -> Tensor:
         """``[..., T, d]`` |θ_t,d|² (``[..., 1, d]`` when constant in time)."""
         sq = self.base.square().sum(-1)[..., None, :]
         if self.held is None:
             return sq
-        held = self.held[..., self.segment, :, :]  # [..., T, d, w]
+        held = self._held_steps()  # [..., T, d, w]
         if held.shape[-1] == 1:
-            cross = held[..., 0] * (self.base @ self.mask.mT).mT  # Σ_j base_j h m_t,j
-            square = held[..., 0].square() * self.mask.square().sum(-1)[:, None]
-        else:
-            cross = (held * self.mask[:, None, :] * self.base[..., None, :, :]).sum(-1)
-            square = (held * self.mask[:, None, :]).square().sum(-1)
+            # |b + h m_t|² = |b|² + h (2 b·m_t + h |m_t|²)
+            h = held[..., 0]
+            twice_cross = 2 * (self.base @ self.mask.mT).mT  # [..., T, d] 2 b·m_t
+            inner = torch.addcmul(twice_cross, h, self.mask.square().sum(-1, keepdim=True))
+            return torch.addcmul(sq, h, inner)
+        cross = (held * self.mask[:, None, :] * self.base[..., None, :, :]).sum(-1)
+        square = (held * self.mask[:, None, :]).square().sum(-1)
         return sq + 2 * cross + square
 
     def total(self, starts: Tensor | None = None) -> Tensor:

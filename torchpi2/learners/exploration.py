@@ -19,6 +19,18 @@ from torchpi2.held import HeldParams
 MODES = ("active", "constant")
 
 
+_ZEROS: dict[tuple[int, int, torch.dtype, torch.device], Tensor] = {}
+
+
+def shared_zero(dof: int, n_basis: int, dtype: torch.dtype, device: torch.device) -> Tensor:
+    """``[d, p]`` zeros, one tensor per shape, dtype and device, never modified: every sampler's
+    ``"active"`` draws have it as their constant part, so a learner can tell them apart."""
+    key = (dof, n_basis, dtype, torch.device(device))
+    if key not in _ZEROS:
+        _ZEROS[key] = torch.zeros(dof, n_basis, dtype=dtype, device=device)
+    return _ZEROS[key]
+
+
 class NoiseSampler:
     """Draws ε for one DMP set, in the compact form :class:`~torchpi2.held.HeldParams`.
 
@@ -52,6 +64,8 @@ class NoiseSampler:
         self.distinct = mode == "constant" or columns.unique().numel() == columns.numel()
         """Whether every held draw perturbs a basis function of its own."""
         self.dtype, self.device = dmp.dtype, dmp.device
+        self.zero = shared_zero(dmp.dof, dmp.n_basis, dmp.dtype, dmp.device)
+        """``[d, p]`` the constant part of the ``"active"`` draws (:func:`shared_zero`)."""
 
     def sample(self, batch: tuple[int, ...], std: Tensor, generator: torch.Generator) -> HeldParams:
         """Draw exploration noise.
@@ -76,11 +90,9 @@ class NoiseSampler:
             device=self.device,
         )
         if std.dim() == 2:  # [T, d]: the held draws scaled per step, one "segment" per step
-            per_step = draws[..., self.segment, :, :] * std[:, :, None]  # [*batch, T, d, width]
-            zero = torch.zeros(self.dof, self.n_basis, dtype=self.dtype, device=self.device)
-            return HeldParams(zero, per_step, self.steps, self.mask)
+            per_step = draws.index_select(-3, self.segment) * std[:, :, None]  # [*batch, T, d, w]
+            return HeldParams(self.zero, per_step, self.steps, self.mask)
         draws = draws * std.reshape(-1, 1)
         if self.mode == "constant":
             return HeldParams(draws[..., 0, :, :], None, self.segment, self.mask)
-        zero = torch.zeros(self.dof, self.n_basis, dtype=self.dtype, device=self.device)
-        return HeldParams(zero, draws, self.segment, self.mask)
+        return HeldParams(self.zero, draws, self.segment, self.mask)

@@ -9,7 +9,7 @@ import torch
 from torch import Tensor
 
 from torchpi2.held import HeldParams
-from torchpi2.learners.core import cost_to_go, projection_coefficients
+from torchpi2.learners.core import cost_to_go
 from torchpi2.learners.sampling import SamplingLearner
 
 H = 10.0
@@ -29,9 +29,9 @@ def path_integral_weights(cost_to_go: Tensor, h: float = H) -> Tensor:
     Returns:
         ``[..., K, T]`` weights that sum to one over ``K``.
     """
-    low = cost_to_go.min(-2, keepdim=True).values
-    span = cost_to_go.max(-2, keepdim=True).values - low
-    scaled = (cost_to_go - low) / torch.where(span > 0, span, torch.ones_like(span))
+    low, high = torch.aminmax(cost_to_go, dim=-2, keepdim=True)
+    span = high - low
+    scaled = (cost_to_go - low) / span.masked_fill(span == 0, 1.0)
     return torch.softmax(-h * scaled, dim=-2)
 
 
@@ -47,9 +47,16 @@ def time_weights(kernels: Tensor) -> Tensor:
     return weight / weight.sum(0)
 
 
+def per_run(x: Tensor, matrix: Tensor) -> Tensor:
+    """``[R, a, c]`` x_r @ matrix for ``x`` ``[R, a, b]`` and ``matrix`` ``[b, c]``, one product
+    per run (a batched product, not one ``[R·a, b]`` matrix product: each run's result is then
+    bit for bit the same whatever the other runs hold)."""
+    return torch.bmm(x, matrix.expand(x.shape[0], *matrix.shape))
+
+
 def weight_entropy(P: Tensor) -> float:
     """Entropy of roll-out weights ``[R, K, ...]`` over ``K``, averaged over the rest."""
-    return float(-(P * P.clamp_min(1e-300).log()).sum(1).mean())
+    return float(torch.special.entr(P).sum(1).mean())
 
 
 class PI2(SamplingLearner):
@@ -72,22 +79,100 @@ class PI2(SamplingLearner):
         """Projection coefficients c ``[R, K, T, d]`` (M_t ε_t = c_t g_t) and the probability P
         ``[R, K, T]`` of each roll-out per time step, from noise (compact; dense
         ``[R, K, T, d, p]``) and state costs ``[R, K, T]``."""
-        c = projection_coefficients(noise, self.dmp.basis)
-        S = cost_to_go(self.projected_costs(c, costs))  # [R, K, T]
-        return c, path_integral_weights(S, H)
+        held = self._active_draws(noise)
+        if held is None:
+            c = noise.dot(self.dmp.basis) / self._basis_square[:, None]  # [R, K, T, d]
+            S = cost_to_go(self.projected_costs(c, costs))  # [R, K, T]
+            return c, path_integral_weights(S, H)
+        # The sampler's active draws: ε_t = h_seg(t) m_t, so c_t = h_seg(t) (g_t·m_t) / |g_t|²;
+        # computed as [R, K, d, T] (returned as a view [R, K, T, d]).
+        fixed = self._active
+        c = held * fixed["projection"]  # [R, K, d, T]
+        if self._control is not None:
+            # The projected costs without ½ r|θ|², the same for every roll-out: it cancels in
+            # the weights' normalisation (S - min_k S) / (max_k S - min_k S).
+            r_theta_g = per_run(self.theta, fixed["basis_t"]) * fixed["weight"]  # [R, d, T]
+            inner = torch.addcmul(r_theta_g[:, None], c, fixed["half_r_g_square"])
+            costs = costs + torch.linalg.vecdot(c, inner, dim=-2)  # [R, K, T]
+        return c.mT, path_integral_weights(cost_to_go(costs), H)
+
+    def immediate_costs(self, noise: HeldParams | Tensor, costs: Tensor) -> Tensor:
+        """``[R, K, T]`` immediate cost r_t = q_t + ½ Σ_d r_d |θ_d + ε_t,d|² of each roll-out
+        (:meth:`SamplingLearner.immediate_costs`; for the sampler's active draws without their
+        ``[R, K, T, d, p]`` form: ½ r |θ + h m|² = ½ r |θ|² + h (r θᵀm + ½ r |m|² h))."""
+        if self._control is None:
+            return costs
+        held = self._active_draws(noise) if isinstance(noise, HeldParams) else None
+        if held is None:
+            return super().immediate_costs(noise, costs)
+        fixed = self._active
+        r_theta_m = self.theta.index_select(-1, fixed["active"]) * fixed["weight"]  # [R, d, T]
+        inner = torch.addcmul(r_theta_m[:, None], held, fixed["half_r_m_square"])  # [R, K, d, T]
+        theta_term = self._theta_term()[:, None, None]
+        return (costs + theta_term) + torch.linalg.vecdot(held, inner, dim=-2)
+
+    def _active_draws(self, noise: HeldParams) -> Tensor | None:
+        """``[R, K, d, T]`` h_seg(t) of noise drawn in this learner's active form (constant part
+        :func:`~torchpi2.learners.exploration.shared_zero`, one value along this sampler's
+        m_t), else ``None``."""
+        sampler = self.sampler
+        if noise.held is None or noise.base is not sampler.zero or noise.held.shape[-1] != 1:
+            return None
+        if noise.mask is not sampler.mask and not torch.equal(noise.mask, sampler.mask):
+            return None
+        return noise.scalar_steps  # computed once for the immediate and the projected costs
+
+    @cached_property
+    def _active(self) -> dict[str, Tensor]:
+        """Constants of the active draws' products (computed once): ``projection`` ``[T]``
+        (g_t·m_t) / |g_t|², ``basis_t`` ``[p, T]`` g, ``active`` ``[T]`` the basis function of
+        the one-hot m_t (θᵀm_t = θ_active), ``weight`` ``[d, 1]`` r_d, ``half_r_m_square`` and
+        ``half_r_g_square`` ``[d, T]`` ½ r_d |m_t|² and ½ r_d |g_t|². The sampler's m_t is
+        one-hot wherever its draws hold one value per DOF (active mode, or p = 1)."""
+        basis, mask = self.dmp.basis, self.sampler.mask
+        fixed = {
+            "projection": (basis * mask).sum(-1) / self._basis_square,
+            "basis_t": basis.T.contiguous(),
+            "active": mask.argmax(-1),
+        }
+        weight = self.control_weight[:, None]  # [d, 1]
+        fixed["weight"] = weight
+        fixed["half_r_m_square"] = 0.5 * weight * mask.square().sum(-1)
+        fixed["half_r_g_square"] = 0.5 * weight * self._basis_square
+        return fixed
+
+    def _theta_term(self) -> Tensor:
+        """``[R]`` ½ Σ_d r_d |θ_d|²."""
+        assert self._control is not None
+        return (self.theta.square().sum(-1) * self._control[2]).sum(-1)
 
     def mean_update(self, c: Tensor, P: Tensor) -> tuple[Tensor, dict[str, float]]:
         """δθ ``[R, d, p]`` (time-averaged Σ_k P_k M_t ε_t,k) and the weight entropy."""
         # δθ_t = Σ_k P_k M_t ε_t,k = g_t Σ_k P_k c_t,k; its time average (eq. 38) is
         # [δθ]_j = Σ_t a_t,j g_t,j Σ_k P_k c_t,k with a the normalised weights of time_weights.
-        weighted = (P[..., None] * c).sum(1)  # [R, T, d]
-        delta = weighted.mT @ (self._time_weights * self.dmp.basis)  # [R, d, p]
+        weighted = (P[:, :, None] * c.mT).sum(1)  # [R, d, T]
+        delta = per_run(weighted, self._time_weighted_basis)  # [R, d, p]
         return delta, {"learner/weight_entropy": weight_entropy(P)}
 
     @cached_property
-    def _time_weights(self) -> Tensor:
-        """``[T, p]`` :func:`time_weights` of the DMP's kernels (computed once)."""
-        return time_weights(self.dmp.kernels)
+    def _time_weighted_basis(self) -> Tensor:
+        """``[T, p]`` a_t,j g_t,j: :func:`time_weights` of the DMP's kernels times its basis
+        (computed once)."""
+        return time_weights(self.dmp.kernels) * self.dmp.basis
+
+    @cached_property
+    def _basis_square(self) -> Tensor:
+        """``[T]`` |g_t|² (computed once)."""
+        return self.dmp.basis.square().sum(-1)
+
+    @cached_property
+    def _control(self) -> tuple[Tensor, Tensor, Tensor] | None:
+        """``None`` without a control cost, else ``[d]`` r_d, ``[T, d]`` ½ r_d |g_t|² and
+        ``[d]`` ½ r_d (computed once, for :meth:`projected_costs`)."""
+        weight = self.control_weight
+        if not bool(weight.any()):
+            return None
+        return weight, 0.5 * self._basis_square[:, None] * weight, 0.5 * weight
 
     def projected_costs(self, coefficients: Tensor, costs: Tensor) -> Tensor:
         """``[R, K, T]`` r_t = q_t + ½ Σ_d r_d |θ_d + M_t ε_t,d|², the cost-to-go terms of Table 2.
@@ -96,13 +181,12 @@ class PI2(SamplingLearner):
             coefficients: ``[R, K, T, d]`` c_t in M_t ε_t = c_t g_t (see projection_coefficients).
             costs: ``[R, K, T]`` state costs q.
 
-        |θ + c g|² = |θ|² + 2 c θᵀg + c² |g|² needs only ``[R, K, T, d]`` tensors.
+        ½ r |θ + c g|² = ½ r |θ|² + c (r θᵀg + ½ r |g|² c) needs only ``[R, K, T, d]`` tensors.
         """
-        if not bool(self.control_weight.any()):
+        if self._control is None:
             return costs
-        basis = self.dmp.basis
-        theta_sq = self.theta.square().sum(-1)[:, None, None]  # [R, 1, 1, d]
-        theta_g = torch.einsum("rdp,tp->rtd", self.theta, basis)[:, None]  # [R, 1, T, d]
-        c = coefficients
-        sq = theta_sq + 2 * c * theta_g + c.square() * basis.square().sum(-1)[:, None]
-        return costs + 0.5 * (sq * self.control_weight).sum(-1)
+        weight, half_g_square, _ = self._control
+        r_theta_g = per_run(self.theta, self.dmp.basis.mT).mT * weight  # [R, T, d] r_d θ_dᵀg_t
+        inner = torch.addcmul(r_theta_g[:, None], coefficients, half_g_square)  # [R, K, T, d]
+        quadratic = torch.linalg.vecdot(coefficients, inner)  # [R, K, T]
+        return (costs + self._theta_term()[:, None, None]) + quadratic
