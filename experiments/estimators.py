@@ -46,7 +46,7 @@ import torch
 
 from torchpi2.learners import ENAC, GPOMDP, Backprop, Reinforce
 from torchpi2.learners.core import control_cost
-from torchpi2.learners.exploration import NoiseSampler
+from torchpi2.learners.noise import NoiseSampler
 from torchpi2.study.spec import TaskSpec
 
 RESULTS = Path(__file__).resolve().parent / "results"

@@ -4,7 +4,7 @@ import pytest
 import torch
 
 from torchpi2.dmp import DMP, minimum_jerk, phase_segments
-from torchpi2.learners.exploration import NoiseSampler
+from torchpi2.learners.noise import NoiseSampler
 
 
 @pytest.mark.parametrize("dof", [1, 3, 10])

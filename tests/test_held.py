@@ -7,7 +7,7 @@ from torchpi2.dmp import DMP
 from torchpi2.held import HeldParams
 from torchpi2.learners import ENAC, GPOMDP, PI2, PoWER, Reinforce
 from torchpi2.learners.core import cost_to_go, projection_coefficients
-from torchpi2.learners.exploration import NoiseSampler
+from torchpi2.learners.noise import NoiseSampler
 from torchpi2.learners.pi2 import path_integral_weights, time_weights
 
 F64 = torch.float64

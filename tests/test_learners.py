@@ -7,7 +7,7 @@ from torchpi2 import Reach, ViaPoint
 from torchpi2.dmp import DMP
 from torchpi2.jobs import TrainConfig, TrainingError, build, fill_defaults
 from torchpi2.learners import ENAC, EXPLORING, GPOMDP, LEARNERS, PoWER, Reinforce
-from torchpi2.learners.exploration import NoiseSampler
+from torchpi2.learners.noise import NoiseSampler
 
 F64 = torch.float64
 
@@ -179,12 +179,12 @@ def test_runs_in_a_batch_are_independent_searches(name):
     # no ask/tell: its version is in test_backprop.py).
     a, task, gen = make(name, "viapoint", seed=3)
     b, _, _ = make(name, "viapoint", seed=3)
-    exploration = a.ask(gen)
-    q = task(exploration.params)  # [3, K, T]
+    candidates = a.ask(gen)
+    q = task(candidates.params)  # [3, K, T]
     changed = q.clone()
     changed[1] *= torch.linspace(0.5, 2.0, q.shape[1], dtype=q.dtype)[:, None]
-    a.tell(exploration, q)
-    b.tell(exploration, changed)
+    a.tell(candidates, q)
+    b.tell(candidates, changed)
     assert torch.equal(a.theta[[0, 2]], b.theta[[0, 2]])
     assert not torch.equal(a.theta[1], b.theta[1])
 

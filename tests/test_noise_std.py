@@ -68,6 +68,6 @@ def test_logged_std_is_the_mean_of_the_explored_entries(dmp):
     std[10:30, 1] = 5.0
     learner = PI2(dmp, torch.zeros(2, 5).double(), rollouts=4, noise_std=std)
     assert learner.hparams()["noise_std"] == 5.0
-    exploration = learner.ask(torch.Generator().manual_seed(0))
-    metrics = learner.tell(exploration, torch.ones(1, 4, 50, dtype=torch.float64))
+    candidates = learner.ask(torch.Generator().manual_seed(0))
+    metrics = learner.tell(candidates, torch.ones(1, 4, 50, dtype=torch.float64))
     assert metrics["charts/noise_std"] == 5.0

@@ -8,7 +8,7 @@ import torch
 
 from torchpi2.dmp import DMP
 from torchpi2.learners import PI2, NonFiniteCostError
-from torchpi2.learners.core import Exploration, cost_to_go, projection_coefficients
+from torchpi2.learners.core import Candidates, cost_to_go, projection_coefficients
 from torchpi2.learners.pi2 import path_integral_weights, time_weights
 
 F64 = torch.float64
@@ -40,7 +40,7 @@ def test_pi2_update_matches_hand_computation_without_control_cost():
     # M_0 ε = (2, 0) and (0, 0); M_1 ε = (1, 1) for both roll-outs.
     # δθ_0 = (2 P_0, 0), δθ_1 = (1, 1); weights (N - i) w: t0 (2, 1), t1 (0.5, 1).
     learner = PI2(tiny_dmp(), torch.zeros(1, 2, dtype=F64), rollouts=2, noise_std=1.0)
-    learner.tell(Exploration(NOISE, NOISE), COSTS)
+    learner.tell(Candidates(NOISE, NOISE), COSTS)
     p0 = 1 / (1 + math.exp(-10))
     expected = [(2 * 1 * 2 * p0 + 1 * 0.5 * 1) / (2 * 1 + 1 * 0.5), (0 + 1 * 1 * 1) / (2 * 0.5 + 1)]
     assert learner.theta[0, 0].tolist() == pytest.approx(expected, rel=1e-12)
@@ -51,7 +51,7 @@ def test_pi2_update_matches_hand_computation_with_projected_control_cost():
     # S_t0 = (1 + 9 + 5, 3 + 1 + 5) = (15, 9) → roll-out 1 wins: P_0 = e^-10 / (1 + e^-10).
     theta = torch.tensor([[1.0, 0.0]], dtype=F64)
     learner = PI2(tiny_dmp(), theta, rollouts=2, noise_std=1.0, control_weight=2.0)
-    learner.tell(Exploration(theta + NOISE, NOISE), COSTS)
+    learner.tell(Candidates(theta + NOISE, NOISE), COSTS)
     p0 = math.exp(-10) / (1 + math.exp(-10))
     delta = [(2 * 2 * p0 + 0.5) / 2.5, 0.5]
     assert learner.theta[0, 0].tolist() == pytest.approx([1 + delta[0], delta[1]], rel=1e-12)

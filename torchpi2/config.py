@@ -19,7 +19,7 @@ from typing import Any
 import torch
 
 from torchpi2.learners import LEARNERS
-from torchpi2.learners.exploration import MODES
+from torchpi2.learners.noise import MODES
 from torchpi2.options import (
     AT_LEAST_TWO,
     NON_NEGATIVE,

@@ -2,7 +2,7 @@
 
 from torchpi2.learners.backprop import Backprop
 from torchpi2.learners.cmaes import CMAES
-from torchpi2.learners.core import Exploration, History, NonFiniteCostError, UpdateError
+from torchpi2.learners.core import Candidates, History, NonFiniteCostError, UpdateError
 from torchpi2.learners.covariance import AdaptiveLearner, CovarianceLearner
 from torchpi2.learners.enac import ENAC
 from torchpi2.learners.gpomdp import GPOMDP
@@ -44,8 +44,8 @@ __all__ = [
     "AdaptiveLearner",
     "Backprop",
     "Callback",
+    "Candidates",
     "CovarianceLearner",
-    "Exploration",
     "GradientLearner",
     "History",
     "Learner",

@@ -1,6 +1,6 @@
 """The records and pure helpers of the learners.
 
-What a learner asks for (:class:`Exploration`), what a learning run produced (:class:`History`),
+What a learner asks for (:class:`Candidates`), what a learning run produced (:class:`History`),
 the errors of a failed update, the objective's and the metrics sink's types, and the cost helpers
 the learners share.
 """
@@ -40,14 +40,15 @@ class NonFiniteCostError(UpdateError):
 
 
 @dataclass(frozen=True)
-class Exploration:
-    """The roll-outs a learner asks for.
+class Candidates:
+    """The candidates a learner asks to roll out: θ + ε per run and roll-out (what ``ask``
+    returns and ``tell`` takes back with their costs).
 
     Attributes:
         held_params: parameters θ + ε_t to roll out, compact (dense ``[R, K, T, d, p]``).
         held_noise: their exploration noise ε_t, compact (dense ``[R, K, T, d, p]``).
 
-    ``Exploration(params, noise)`` with ``[R, K, T, d, p]`` tensors also works (each time step
+    ``Candidates(params, noise)`` with ``[R, K, T, d, p]`` tensors also works (each time step
     its own segment).
     """
 

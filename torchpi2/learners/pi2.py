@@ -113,7 +113,7 @@ class PI2(SamplingLearner):
 
     def _active_draws(self, noise: HeldParams) -> Tensor | None:
         """``[R, K, d, T]`` h_seg(t) of noise drawn in this learner's active form (constant part
-        :func:`~torchpi2.learners.exploration.shared_zero`, one value along this sampler's
+        :func:`~torchpi2.learners.noise.shared_zero`, one value along this sampler's
         m_t), else ``None``."""
         sampler = self.sampler
         if noise.held is None or noise.base is not sampler.zero or noise.held.shape[-1] != 1:

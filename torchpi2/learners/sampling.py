@@ -27,7 +27,7 @@ from torch import Tensor
 from torchpi2.dmp import DMP
 from torchpi2.held import HeldParams
 from torchpi2.learners.core import (
-    Exploration,
+    Candidates,
     NonFiniteCostError,
     Objective,
     UpdateError,
@@ -36,8 +36,8 @@ from torchpi2.learners.core import (
     check_tensor,
     explored_mean,
 )
-from torchpi2.learners.exploration import NoiseSampler
 from torchpi2.learners.learner import Learner, Step, TaskDefaults
+from torchpi2.learners.noise import NoiseSampler
 
 NOISES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
 """The protocol's noise std grid of PI² and PoWER (θ units): three decades in 1-2-5 steps."""
@@ -127,7 +127,7 @@ class SamplingLearner(Learner):
         self.anneal_updates, self.anneal_min = anneal_updates, float(anneal_min)
         self.sampler = NoiseSampler(dmp, exploration)
         self._kept: tuple[HeldParams, Tensor] | None = None  # (params, q [R, k, T])
-        self._last_told: weakref.ref[Exploration] | None = None
+        self._last_told: weakref.ref[Candidates] | None = None
 
     def required_rollouts(self, dmp: DMP) -> tuple[int, str]:
         """Fewest roll-outs per update this learner works with, and why (for the error)."""
@@ -169,11 +169,11 @@ class SamplingLearner(Learner):
         frac = max(self.anneal_min, 1.0 - self.updates / self.anneal_updates)
         return self.noise_std * frac
 
-    def ask(self, generator: torch.Generator) -> Exploration:
+    def ask(self, generator: torch.Generator) -> Candidates:
         """Draw the new roll-outs of the next update: ``K`` at first, ``K - reuse`` after."""
         k = self.rollouts if self._kept is None else self.rollouts - self.reuse
         noise = self._draw(k, generator)
-        return Exploration(noise.shift(self.theta[:, None]), noise)
+        return Candidates(noise.shift(self.theta[:, None]), noise)
 
     def _draw(self, rollouts: int, generator: torch.Generator) -> HeldParams:
         """The exploration noise ε of ``rollouts`` new roll-outs per run, compact (dense
@@ -182,19 +182,19 @@ class SamplingLearner(Learner):
 
     def _step(self, objective: Objective, generator: torch.Generator) -> Step:
         """ask → roll out and cost → tell."""
-        exploration = self.ask(generator)
+        candidates = self.ask(generator)
         start = time.perf_counter()
-        costs = objective(exploration.params_for(objective))
+        costs = objective(candidates.params_for(objective))
         seconds = time.perf_counter() - start
-        metrics = self.tell(exploration, costs)
-        runs, rollouts = exploration.held_noise.batch_shape[:2]
+        metrics = self.tell(candidates, costs)
+        runs, rollouts = candidates.held_noise.batch_shape[:2]
         return Step(metrics, runs * rollouts, seconds)
 
-    def tell(self, exploration: Exploration, costs: Tensor) -> dict[str, float]:
+    def tell(self, candidates: Candidates, costs: Tensor) -> dict[str, float]:
         """Update θ from the costs of the asked roll-outs.
 
         Args:
-            exploration: what :meth:`ask` returned.
+            candidates: what :meth:`ask` returned.
             costs: ``[R, K, T]`` state costs q of each roll-out and time step.
 
         Returns:
@@ -203,8 +203,8 @@ class SamplingLearner(Learner):
         Raises:
             NonFiniteCostError: a cost is NaN or infinite; nothing is changed.
         """
-        self._check_exploration(exploration)
-        expected = exploration.held_noise.shape[:3]
+        self._check_candidates(candidates)
+        expected = candidates.held_noise.shape[:3]
         if not isinstance(costs, Tensor):
             raise TypeError(f"costs must be a tensor [R, K, T], got {type(costs).__name__}")
         if costs.shape != expected:
@@ -213,7 +213,7 @@ class SamplingLearner(Learner):
             raise TypeError(f"costs must be floating point, got {costs.dtype}")
         costs = costs.to(self.theta)
         std = self.current_std()
-        noise, q = exploration.held_noise, costs
+        noise, q = candidates.held_noise, costs
         if self._kept is not None:
             kept_params, kept_q = self._kept
             noise = kept_params.shift(-self.theta[:, None]).cat(noise)
@@ -254,8 +254,8 @@ class SamplingLearner(Learner):
             self._kept = (noise.select(best).shift(self.theta[:, None]), kept_q)
         self.theta = theta
         self.updates += 1
-        self.total_rollouts += exploration.held_noise.batch_shape[1]
-        self._last_told = weakref.ref(exploration)
+        self.total_rollouts += candidates.held_noise.batch_shape[1]
+        self._last_told = weakref.ref(candidates)
         low, high = torch.aminmax(totals, dim=1)
         scalars = {
             "charts/rollout_cost_mean": totals.mean(),
@@ -267,24 +267,24 @@ class SamplingLearner(Learner):
         metrics.update(zip(scalars, torch.stack(list(scalars.values())).tolist(), strict=True))
         return metrics
 
-    def _check_exploration(self, exploration: Exploration) -> None:
-        """Refuse an exploration this learner cannot tell: not an :class:`Exploration`, told
+    def _check_candidates(self, candidates: Candidates) -> None:
+        """Refuse candidates this learner cannot tell: not :class:`Candidates`, told
         already, or of another learner's shape."""
-        if not isinstance(exploration, Exploration):
-            raise TypeError(f"tell needs the Exploration of ask, got {type(exploration).__name__}")
-        if self._last_told is not None and self._last_told() is exploration:
-            raise ValueError("this exploration was told already; ask for new roll-outs")
-        noise = exploration.held_noise
+        if not isinstance(candidates, Candidates):
+            raise TypeError(f"tell needs the Candidates of ask, got {type(candidates).__name__}")
+        if self._last_told is not None and self._last_told() is candidates:
+            raise ValueError("these candidates were told already; ask for new roll-outs")
+        noise = candidates.held_noise
         k = self.rollouts if self._kept is None else self.rollouts - self.reuse
         want = (self.runs, k, self.dmp.n_steps, self.dmp.dof, self.dmp.n_basis)
         if tuple(noise.shape) != want:
             raise ValueError(
-                f"the exploration is {list(noise.shape)}, this learner asks for [R, K, T, d, p] "
+                f"the candidates are {list(noise.shape)}, this learner asks for [R, K, T, d, p] "
                 f"= {list(want)} (is it another learner's?)"
             )
         if self._kept is not None and (noise.held is None) != (self._kept[0].held is None):
             raise ValueError(
-                "the exploration's noise does not have this learner's form (another learner's "
+                "the candidates' noise does not have this learner's form (another learner's "
                 "or another exploration mode's?)"
             )
 
