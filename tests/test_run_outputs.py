@@ -82,7 +82,7 @@ def test_a_run_imports_only_what_it_needs(tmp_path):
         "import sys; from torchpi2.jobs import TrainConfig; from torchpi2.training import train; "
         f"train(TrainConfig(updates=2, plot_every=0, progress=False, logdir={str(tmp_path)!r})); "
         "print(sorted(m for m in ('matplotlib', 'mujoco', 'yourdfpy', 'ray', 'sympy', "
-        "'pytorch_kinematics') if m in sys.modules))"
+        "'pytorch_kinematics', 'scipy.stats') if m in sys.modules))"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300

@@ -251,11 +251,15 @@ BAND_LAYOUT = {
 def band_scalars(cost: np.ndarray, rollouts: int) -> dict[str, dict[str, float]]:
     """The band tags of a noiseless cost ``[R]``: ``{"update": {...}, "rollouts": {...}}``,
     the scalars to log at the update's step and at the roll-outs' step. The interval is the
-    t-interval of the mean over runs (the mean itself where there is one run)."""
-    from torchpi2.stats import band
-
+    t-interval of the mean over runs (the mean itself where there is one run, which needs no
+    SciPy: a one-run job, the default, does not import it)."""
     c = np.asarray(cost, dtype=float)
-    mean, low, high = (float(x[0]) for x in band(c[None]))
+    if c.size == 1:
+        mean = low = high = float(c[0])
+    else:
+        from torchpi2.stats import band
+
+        mean, low, high = (float(x[0]) for x in band(c[None]))
     update = {
         "band/noiseless_cost_low": low,
         "band/noiseless_cost_high": high,

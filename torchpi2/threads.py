@@ -17,12 +17,13 @@ import os
 
 import torch
 
-CROSSOVER = 100_000
+CROSSOVER = 50_000
 """Values of one ``[R, K, T, d]`` tensor of an update (R runs, K roll-outs, T steps, d DOFs) from
 which a second thread can pay, set from the thread table of ``scripts/benchmark.py`` on a 2-core
-machine: with one core idle, a second thread gained on the largest jobs of the table (75 000 and
-375 000 values) and lost on every default job (at most 1 500 values); with both cores busy it lost
-on every job, hence the load in :func:`choose_threads`."""
+machine: with one core idle, a second thread gained on the jobs of 75 000 and 375 000 values
+(0.77-0.91× the time of one) and was within 2 % of one on every job up to 37 500 values (every
+default job has at most 1 500); with both cores busy it lost on every job, hence the load in
+:func:`choose_threads`."""
 
 
 def update_values(runs: int, rollouts: int, steps: int, dof: int) -> int:
