@@ -26,6 +26,7 @@ import json
 from pathlib import Path
 
 from torchpi2 import stats
+from torchpi2.cli import add_job_flags
 from torchpi2.learners import ADAPTIVE, GRADIENT, LEARNERS
 from torchpi2.report import interval_cell, markdown_table, rollouts_cell
 from torchpi2.study.dog import learn as learn_dog
@@ -175,8 +176,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     keys = [t.key for t in TASKS]
     parser.add_argument("--tasks", nargs="+", choices=keys, default=keys)
-    parser.add_argument("--runs", type=int, default=30, help="runs of the dog (the others: read)")
-    parser.add_argument("--seed", type=int, default=0)
+    add_job_flags(parser, {"runs": 30, "seed": 0}, {"runs": "runs of the dog (the others: read)"})
     parser.add_argument("--out", default="experiments/results")
     args = parser.parse_args()
     out = Path(args.out)

@@ -43,11 +43,13 @@ import numpy as np
 import torch
 
 from torchpi2 import protocol, report, stats, sweep, sweep_flags
+from torchpi2.cli import add_job_flags
 from torchpi2.jobs import build
 from torchpi2.learners import ADAPTIVE, GRADIENT
 from torchpi2.logging import TensorBoardLogger
 from torchpi2.plots import arm_paths, stroboscopic_arm
 from torchpi2.report import significant
+from torchpi2.study.arguments import TUNED_AT_NOISE
 from torchpi2.study.spec import TaskSpec
 from torchpi2.tasks import THETA_SCALE
 from torchpi2.tasks.base import EVALUATION_ROLLOUTS
@@ -312,21 +314,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dofs", type=int, nargs="+", default=list(DOFS))
     parser.add_argument("--learners", nargs="+", choices=LEARNERS, default=list(LEARNERS))
-    parser.add_argument("--runs", type=int, default=30)
+    add_job_flags(
+        parser,
+        {"runs": 30, "seed": 0, "dynamics_noise": 0.0},
+        {"dynamics_noise": TUNED_AT_NOISE},
+    )
     parser.add_argument(
         "--budget",
         type=int,
         default=protocol.budget_for("arm").total_rollouts,
         help="roll-outs per run (default: the protocol's, 1000 updates × 15)",
-    )
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument(
-        "--dynamics-noise",
-        type=float,
-        default=0.0,
-        metavar="S",
-        help="the stochastic arm (train.py's --dynamics-noise): the rows tune.py chose at this "
-        "S where it ran there, else the noiseless ones",
     )
     parser.add_argument("--out", default="experiments/results")
     parser.add_argument(

@@ -37,9 +37,11 @@ import numpy as np
 import torch
 
 from torchpi2 import protocol, report, sweep, sweep_flags
+from torchpi2.cli import add_job_flags
 from torchpi2.jobs import build
 from torchpi2.learners import ADAPTIVE, GRADIENT
 from torchpi2.logging import TensorBoardLogger
+from torchpi2.study.arguments import TUNED_AT_NOISE
 from torchpi2.tasks.base import EVALUATION_ROLLOUTS
 
 
@@ -157,15 +159,10 @@ def table(results: dict[str, dict], budget: int, runs: int) -> tuple[list[str], 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--figure", choices=[*FIGURES, "all"], default="all")
-    parser.add_argument("--runs", type=int, default=30)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument(
-        "--dynamics-noise",
-        type=float,
-        default=0.0,
-        metavar="S",
-        help="the stochastic task (train.py's --dynamics-noise): the rows tune.py chose at this "
-        "S where it ran there, else the noiseless ones",
+    add_job_flags(
+        parser,
+        {"runs": 30, "seed": 0, "dynamics_noise": 0.0},
+        {"dynamics_noise": TUNED_AT_NOISE},
     )
     parser.add_argument("--out", default="experiments/results")
     sweep_flags.add_arguments(parser)

@@ -41,6 +41,7 @@ import numpy as np
 import torch
 
 from torchpi2 import stats
+from torchpi2.cli import add_job_flags
 from torchpi2.logging import TensorBoardLogger
 from torchpi2.plots import learning_curves
 from torchpi2.report import interval_cell, mean_std
@@ -311,8 +312,7 @@ def sweep(args: argparse.Namespace) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=30, help="runs learned as one batch")
-    parser.add_argument("--seed", type=int, default=0)
+    add_job_flags(parser, {"runs": 30, "seed": 0})
     parser.add_argument("--noise-std", type=float, help="exploration std; default: the task's")
     parser.add_argument("--out", default="experiments/results/dog")
     parser.add_argument("--tb", default="experiments/results/tb/dog", help="TensorBoard dir")

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import torch
 
+from torchpi2.cli import add_job_flags
 from torchpi2.jobs import TrainConfig, build
 from torchpi2.study.spec import TaskSpec
 
@@ -165,10 +166,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     keys = [spec.key for spec in TASKS]
     parser.add_argument("--tasks", nargs="+", choices=keys, default=keys)
-    parser.add_argument("--runs", type=int, default=10)
     parser.add_argument("--updates", type=int, default=2000, help="Adam updates")
     parser.add_argument("--polish", type=int, default=5000, help="most L-BFGS iterations")
-    parser.add_argument("--seed", type=int, default=0)
+    add_job_flags(parser, {"runs": 10, "seed": 0})
     parser.add_argument("--out", type=Path, default=RESULTS / "optimum.md")
     args = parser.parse_args()
     results = {}

@@ -19,6 +19,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import torch
 
+from torchpi2.cli import add_job_flags
 from torchpi2.jobs import TrainConfig, build
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,8 +34,7 @@ OPTIONS = {
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--updates", type=int, default=1000)
-    parser.add_argument("--runs", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=0)
+    add_job_flags(parser, {"runs": 10, "seed": 0})
     parser.add_argument("--noise-std", type=float, help="exploration std (default: the task's)")
     parser.add_argument("--out", type=Path, default=ROOT / "experiments" / "results")
     args = parser.parse_args()

@@ -37,6 +37,7 @@ import numpy as np
 import torch
 from scipy import stats
 
+from torchpi2.cli import add_job_flags
 from torchpi2.jobs import TrainConfig, build
 from torchpi2.learners import Callback, CovarianceLearner, History, Learner
 from torchpi2.report import markdown_table
@@ -280,9 +281,8 @@ def paper(runs: int, seed: int, out: Path, command: str) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS))
-    parser.add_argument("--runs", type=int, default=3, help="runs of goal and ablation")
     parser.add_argument("--paper-runs", type=int, default=10, help="runs of the paper's set-up")
-    parser.add_argument("--seed", type=int, default=0)
+    add_job_flags(parser, {"runs": 3, "seed": 0}, {"runs": "runs of goal and ablation"})
     parser.add_argument("--out", default="experiments/results")
     args = parser.parse_args()
     if args.runs < 2 or args.paper_runs < 2:

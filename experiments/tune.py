@@ -38,6 +38,7 @@ import time
 from pathlib import Path
 
 from torchpi2 import protocol, search, sweep_flags
+from torchpi2.cli import add_job_flags
 from torchpi2.defaults import SETTINGS
 from torchpi2.learners import EXPLORING, LEARNERS
 from torchpi2.options import accepted_options
@@ -82,13 +83,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="no search: the robustness curves of the tuned settings (torchpi2/settings.json), "
         "e.g. at a d whose narrow search skipped them; writes protocol_{label}_robustness.md",
     )
-    parser.add_argument(
-        "--dynamics-noise",
-        type=float,
-        default=0.0,
-        metavar="S",
-        help="tune on the stochastic task (train.py's --dynamics-noise S); the rows go into the "
-        "settings file's case for S, which train.py --dynamics-noise S then runs",
+    add_job_flags(
+        parser,
+        {"dynamics_noise": 0.0},
+        {
+            "dynamics_noise": "the rows go into the settings file's case for S, which train.py "
+            "--dynamics-noise S then runs"
+        },
     )
     parser.add_argument("--out", default="experiments/results")
     parser.add_argument(

@@ -16,6 +16,7 @@ import os
 import signal
 import sys
 from collections.abc import Callable, Iterable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -100,6 +101,23 @@ def _add(
         metavar=option.metavar or (None if option.choices else option.name.upper()),
         help=text,
     )
+
+
+def add_job_flags(
+    parser: argparse.ArgumentParser,
+    defaults: dict[str, Any],
+    notes: dict[str, str] | None = None,
+) -> None:
+    """Add ``train.py``'s flags of the :class:`TrainConfig` fields named in ``defaults`` to an
+    experiment's ``parser``, each with its declared type, check and help (one place for each
+    flag) and the experiment's default; ``notes`` appends what a flag means in that
+    experiment to its help."""
+    declared = {option.name: option for option, _ in job_options()}
+    for name, default in defaults.items():
+        option = declared[name]
+        if notes and name in notes:
+            option = replace(option, help=f"{option.help}; {notes[name]}")
+        _add(parser, option, default, name)
 
 
 def _shown(value: Any) -> str:

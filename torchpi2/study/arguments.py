@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+TUNED_AT_NOISE = "the rows tune.py chose at this S where it ran there, else the noiseless ones"
+"""What ``--dynamics-noise`` selects in the reproductions that read the settings file."""
+
 
 def positive_int(text: str) -> int:
     """An argparse type: a positive integer."""
