@@ -37,17 +37,17 @@ def time_update(dof: int, runs: int, rollouts: int, repeats: int) -> dict[str, f
     for _ in range(3):  # warm-up, and a θ away from the start
         learner.update(task, gen)
     row = {"update": median_ms(lambda: learner.update(task, gen), repeats)}
-    exploration = learner.ask(gen)
-    rollout = task.rollout(exploration.held_params)
+    candidates = learner.ask(gen)
+    rollout = task.rollout(candidates.held_params)
     costs = task.cost(rollout)
     row["ask"] = median_ms(lambda: learner.ask(gen), repeats)
-    row["roll-out"] = median_ms(lambda: task.rollout(exploration.held_params), repeats)
+    row["roll-out"] = median_ms(lambda: task.rollout(candidates.held_params), repeats)
     row["cost"] = median_ms(lambda: task.cost(rollout), repeats)
     state = learner.state_dict()
 
     def tell() -> None:
         learner.load_state_dict(state)
-        learner.tell(exploration, costs)
+        learner.tell(candidates, costs)
 
     row["tell"] = median_ms(tell, repeats)
     learner.load_state_dict(state)

@@ -181,3 +181,22 @@ def test_task_default_reuse_is_dropped_for_on_policy_learners():
 
     assert fill_defaults(TrainConfig(task="dog", learner="pi2")).reuse == 5
     assert fill_defaults(TrainConfig(task="dog", learner="reinforce", learning_rate=1.0)).reuse == 0
+
+
+def test_a_restored_state_tells_the_same_candidates_again_identically():
+    """load_state_dict puts the learner back before a tell, so the same candidates can be told
+    again (what a benchmark of tell does) and give the same θ."""
+    learner = make_learner()
+    gen = torch.Generator().manual_seed(5)
+    objective = lambda params: learner.dmp.rollout(params).position.sub(0.5).square().sum(-1)  # noqa: E731
+    learner.update(objective, gen)
+    state = learner.state_dict()
+    candidates = learner.ask(gen)
+    costs = objective(candidates.params)
+    learner.tell(candidates, costs)
+    first = learner.theta.clone()
+    with pytest.raises(ValueError, match="told already"):
+        learner.tell(candidates, costs)
+    learner.load_state_dict(state)
+    learner.tell(candidates, costs)
+    assert torch.equal(learner.theta, first)

@@ -357,6 +357,7 @@ class SamplingLearner(Learner):
                     f"learner with reuse {self.reuse} after {self.updates} updates"
                 )
             self.anneal_updates = anneal
+            self._last_told = None  # back in time: candidates told later are new to this state
             try:
                 self._kept = None if kept is None else self._load_kept(kept)
             except (TypeError, ValueError, RuntimeError, IndexError) as err:
