@@ -1,7 +1,7 @@
 """Reproduce the robot-dog gap jump of Section 5.4 (Figures 4b and 5).
 
-    python experiments/dog_jump.py                                   # 30 runs × 100 trials
-    python experiments/dog_jump.py --sweep 50,100,150,200,300,500,1000   # how the noise was chosen
+    python experiments/dog_jump.py                                           # 30 runs × 100 trials
+    python experiments/dog_jump.py --runs 10 --sweep 50,75,100,150,200,300,500,1000 # noise sweep
 
 PI² on the ``dog`` task with its defaults: 10 roll-outs for the first update, then the best 5
 kept and 5 new per update, 19 updates = 100 trials (roll-outs) per run; the runs are learned at
@@ -274,8 +274,9 @@ def sweep(args: argparse.Namespace) -> None:
     lines = [
         "### Noise sweep for the dog task",
         "",
-        f"PI², {args.runs} runs × 100 trials per seed, seeds 0 and 1, noise in θ units on the most "
-        f"active basis function; `python experiments/dog_jump.py --sweep {args.sweep}`. Seed jump: "
+        f"PI², {args.runs} runs × 100 trials per seed, seeds 0 and 1, the task's exploration (hip "
+        f"flexion and knee during its window) at each noise std; "
+        f"`python experiments/dog_jump.py --runs {args.runs} --sweep {args.sweep}`. Seed jump: "
         f"{seed_distance:.3f} m.",
         "",
         "| noise | seed | cost start → end | distance after (mean ± std) | worst run | runs better "
