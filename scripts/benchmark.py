@@ -6,12 +6,15 @@
 
 1. For d DOFs, R runs and K = 15 roll-outs per run, one full ``Learner.update`` (ask → roll-out →
    cost → tell → noiseless evaluation) of PI² and each comparison learner, against the
-   *unavoidable* work: rolling out and costing the same K·R (+ R noiseless) parameter sets held
-   constant in time (``[R, K, 1, d, p]``). The task is a d-DOF via-point (:class:`ViaPoints`:
-   every DOF from 0 to 1 through 0.25 at 300 ms, PoWER's reward exp(-q / 1e5)), whose cost is
-   cheap, so the ratio shows the learner's own overhead. Median of ``--repeat`` calls of each,
-   interleaved (update, unavoidable, update, ...) so that both see the same machine load, float64,
-   one process, for each ``--threads``. Then the cost per run of R = 10 batched against R = 1.
+   *unavoidable* work: rolling out and costing K·R parameter sets held constant in time
+   (``[R, K, 1, d, p]``), then the R noiseless ones (``[R, 1, 1, d, p]``) in a second call, as
+   an update must (the new θ it evaluates depends on the first call's costs); and against the
+   same K·R + R sets in one call, a bound no update reaches. The task is a d-DOF via-point
+   (:class:`ViaPoints`: every DOF from 0 to 1 through 0.25 at 300 ms, PoWER's reward
+   exp(-q / 1e5)), whose cost is cheap, so the ratio shows the learner's own overhead. Median of
+   ``--repeat`` calls of each, interleaved (update, unavoidable, update, ...) so that all see the
+   same machine load, float64, one process, for each ``--threads``. Then the cost per run of
+   R = 10 batched against R = 1.
 2. Peers: 15 DMP roll-outs of ``movement_primitives`` (``pip install torchpi2[bench]``;
    ``DMP.open_loop`` with Euler steps of dt = 0.01 s, the integration torchpi2 does, one roll-out
    per call as its API takes them) against one batched ``DMP.rollout`` of 15 roll-outs of the
@@ -24,8 +27,8 @@
    thread and on every core (``Dog(nthread=...)``; the default is every core).
 
 With ``--out FILE`` (``experiments/results/benchmark.md``) it also measures, and writes as
-Markdown tables for the documentation (all in FILE, each also in ``FILE_{threads,wall,pi2,ik}``
-beside it):
+Markdown tables for the documentation, each in ``FILE_{threads,wall,pi2,ik}`` beside FILE and
+all of them, as they then are, in FILE:
 
 5. Threads: seconds per update of the default jobs and of larger ones with 1 and 2 intra-op
    threads (interleaved, median), the threads :mod:`torchpi2.threads` chooses for each here, and
@@ -33,8 +36,8 @@ beside it):
 6. ``python train.py`` (the default job, with its figures): the whole command's wall time over
    ``import torch`` plus its learning time (the goal: at most 2), each a fresh process without
    ``OMP_NUM_THREADS`` (as a user runs it), median of ``--wall-repeat`` interleaved runs.
-7. The PI² update with R = 1 over the unavoidable work at d = 1, 10, 50 (section 1's ratio, the
-   goal: at most 3), with 1 thread.
+7. The PI² update with R = 1 over the unavoidable work at d = 1, 10, 50 (section 1's ratios; the
+   goal: at most 3 over the two calls an update needs), with 1 thread.
 8. Inverse kinematics: 20 random reachable goals (FK of postures uniform within the limits) of
    the shipped 6-DOF arm and the Panda-like 7-DOF arm, from the start posture alone and with
    :func:`~torchpi2.robots.ik.reach_goal`'s restarts (the goal: every residual at most 1e-6 m).
@@ -113,36 +116,55 @@ def make_learner(name: str, task: ViaPoints, runs: int, rollouts: int) -> Learne
     return cls(task.dmp, theta, **kwargs)
 
 
-def update_ratio(name: str, dof: int, runs: int, rollouts: int, repeat: int) -> tuple[float, float]:
-    """(seconds of one update, its ratio to rolling out and costing K·R + R constant θ)."""
+def unavoidable(task: ViaPoints, theta: Tensor, rollouts: int) -> dict[str, Callable[[], object]]:
+    """The work no update of ``theta`` ``[R, d, p]`` with K = ``rollouts`` can avoid, as calls of
+    ``task`` on parameters held constant in time: ``"two calls"``, K·R sets and then the R
+    noiseless ones (the order an update needs: the θ it evaluates depends on the first call's
+    costs), and ``"one call"``, all K·R + R at once (a bound no update reaches)."""
+    runs = theta.shape[0]
+    batch = theta[:, None, None].expand(runs, rollouts, 1, *theta.shape[1:]).clone()
+    single = theta[:, None, None].clone()
+    both = torch.cat([batch, single], dim=1)
+    return {
+        "two calls": lambda: (task(batch), task(single)),
+        "one call": lambda: task(both),
+    }
+
+
+def update_ratio(
+    name: str, dof: int, runs: int, rollouts: int, repeat: int
+) -> tuple[float, float, float]:
+    """(seconds of one update, its ratio to the two calls and to the one call of
+    :func:`unavoidable`)."""
     task = ViaPoints(dof)
     learner = make_learner(name, task, runs, rollouts)
     gen = torch.Generator().manual_seed(0)
-    constant = learner.theta[:, None, None].expand(runs, rollouts + 1, 1, dof, -1).clone()
-    t_update, t_floor = paired_median_s(
-        [lambda: learner.update(task, gen), lambda: task(constant)], repeat
+    floors = unavoidable(task, learner.theta, rollouts)
+    t_update, t_two, t_one = paired_median_s(
+        [lambda: learner.update(task, gen), floors["two calls"], floors["one call"]], repeat
     )
-    return t_update, t_update / t_floor
+    return t_update, t_update / t_two, t_update / t_one
 
 
 def update_table(args: argparse.Namespace) -> None:
     print(
-        f"\n1. Full Learner.update / rolling out and costing the same K·R + R parameter sets "
-        f"held constant in time (K = {args.rollouts}, T = 50, p = 10, median of {args.repeat})"
+        f"\n1. Full Learner.update / rolling out and costing K·R, then R parameter sets held "
+        f"constant in time (the two calls an update needs; in brackets: / all K·R + R in one "
+        f"call) (K = {args.rollouts}, T = 50, p = 10, median of {args.repeat})"
     )
     header = " | ".join(f"R={r} {n}" for n in LEARNER_NAMES for r in args.runs)
     for threads in args.threads:
         torch.set_num_threads(threads)
-        print(f"\n{threads} thread(s): update ms (ratio)\n| d | {header} |")
+        print(f"\n{threads} thread(s): update ms (ratio) [ratio to one call]\n| d | {header} |")
         print("|---" * (1 + len(LEARNER_NAMES) * len(args.runs)) + "|")
         per_run: dict[tuple[str, int], dict[int, float]] = {}
         for d in args.dofs:
             cells = []
             for name in LEARNER_NAMES:
                 for r in args.runs:
-                    t, ratio = update_ratio(name, d, r, args.rollouts, args.repeat)
+                    t, two, one = update_ratio(name, d, r, args.rollouts, args.repeat)
                     per_run.setdefault((name, d), {})[r] = t / r
-                    cells.append(f"{1e3 * t:.2f} ({ratio:.1f}×)")
+                    cells.append(f"{1e3 * t:.2f} ({two:.1f}×) [{one:.1f}×]")
             print(f"| {d} | " + " | ".join(cells) + " |", flush=True)
         if 1 in args.runs and len(args.runs) > 1:
             big = max(args.runs)
@@ -368,23 +390,23 @@ def pi2_overhead_table(repeat: int) -> list[str]:
     """Section 7 as Markdown lines."""
     torch.set_num_threads(1)
     lines = [
-        "| d | PI² update, ms | unavoidable work, ms | ratio | operator calls: update, "
-        "unavoidable |",
-        "|---|---|---|---|---|",
+        "| d | PI² update, ms | unavoidable: two calls, ms | ratio | bound: one call, ms | ratio "
+        "| operator calls: update, two calls |",
+        "|---|---|---|---|---|---|---|",
     ]
     for d in (1, 10, 50):
-        t, ratio = update_ratio("pi2", d, 1, 15, repeat)
+        t, two, one = update_ratio("pi2", d, 1, 15, repeat)
         task = ViaPoints(d)
         learner = make_learner("pi2", task, 1, 15)
         gen = torch.Generator().manual_seed(0)
         learner.update(task, gen)  # the kept roll-outs exist from the second update on
-        constant = learner.theta[:, None, None].expand(1, 16, 1, d, -1).clone()
         calls = operator_calls(
             lambda learner=learner, task=task, gen=gen: learner.update(task, gen)
         )
-        floor = operator_calls(lambda task=task, constant=constant: task(constant))
+        floor = operator_calls(unavoidable(task, learner.theta, 15)["two calls"])
         lines.append(
-            f"| {d} | {1e3 * t:.2f} | {1e3 * t / ratio:.2f} | {ratio:.1f}× | {calls}, {floor} |"
+            f"| {d} | {1e3 * t:.2f} | {1e3 * t / two:.2f} | {two:.1f}× | {1e3 * t / one:.2f} "
+            f"| {one:.1f}× | {calls}, {floor} |"
         )
         print(lines[-1], flush=True)
     return lines
@@ -488,7 +510,8 @@ def write_results(args: argparse.Namespace) -> None:
         (
             "pi2",
             "A PI² update with R = 1 run and K = 15 roll-outs against rolling out and costing the "
-            f"same 16 parameter sets held constant (1 thread, median of {args.repeat})",
+            "15 parameter sets and then the noiseless one, held constant (the two calls an update "
+            f"needs), and all 16 in one call (1 thread, median of {args.repeat})",
             pi2_overhead_table,
             (args.repeat,),
         ),
@@ -500,27 +523,26 @@ def write_results(args: argparse.Namespace) -> None:
         ),
     ]
     out = Path(args.out)
-    parts = [f"<!-- written by python scripts/benchmark.py --out {out} -->", "", header, ""]
+    stamp = f"<!-- written by scripts/benchmark.py --out {out} -->"
     sections = [s for s in sections if s[0] in args.sections]
     for name, title, table, table_args in sections:
         print(f"\n{title}")
         lines = [f"**{title}**", "", *table(*table_args), ""]
-        parts += lines
-        part = out.with_name(f"{out.stem}_{name}{out.suffix}")  # one section, for other pages
-        part.write_text(
-            "\n".join(
-                [
-                    f"<!-- written by scripts/benchmark.py --out {out} -->",
-                    "",
-                    *lines,
-                    f"_{header}._",
-                    "",
-                ]
-            )
-        )
-    if set(args.sections) == set(SECTIONS):  # the combined file only when it is whole
-        out.write_text("\n".join(parts))
+        section_file(out, name).write_text("\n".join([stamp, "", *lines, f"_{header}._", ""]))
+    # The whole file is the sections' files as they now are (a section measured in an earlier
+    # run keeps that run's numbers and machine load, in both).
+    parts = [
+        section_file(out, name).read_text().split("\n", 2)[2]
+        for name in SECTIONS
+        if section_file(out, name).is_file()
+    ]
+    out.write_text("\n".join([stamp, "", *parts]))
     print(f"\nwrote {out} and its sections")
+
+
+def section_file(out: Path, name: str) -> Path:
+    """The file of one of sections 5-8 beside ``out`` (``FILE_{name}``), for other pages."""
+    return out.with_name(f"{out.stem}_{name}{out.suffix}")
 
 
 def main() -> None:
@@ -544,6 +566,8 @@ def main() -> None:
         help="with --out: measure only these of sections 5-8 (their FILE_{name} files)",
     )
     args = p.parse_args()
+    if args.out and not Path(args.out).parent.is_dir():  # before minutes of measuring
+        p.error(f"--out {args.out}: folder {Path(args.out).parent} does not exist")
     print(f"torch {torch.__version__}, float64, CPU")
     if args.out:
         write_results(args)
