@@ -487,10 +487,9 @@ SECTIONS = ("threads", "wall", "pi2", "ik")
 
 def write_results(args: argparse.Namespace) -> None:
     """Sections 5-8, printed and written to ``args.out`` as Markdown."""
-    load = os.getloadavg()
     header = (
         f"torch {torch.__version__}, float64, CPU, {os.cpu_count()} cores; load average "
-        f"{load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f} (1 / 5 / 15 min) at the start"
+        f"{load_average()} at the start"
     )
     print(f"\n{header}")
     sections = [
@@ -568,16 +567,22 @@ def main() -> None:
     args = p.parse_args()
     if args.out and not Path(args.out).parent.is_dir():  # before minutes of measuring
         p.error(f"--out {args.out}: folder {Path(args.out).parent} does not exist")
-    print(f"torch {torch.__version__}, float64, CPU")
     if args.out:
         write_results(args)
         if args.only_out:
             return
+    print(f"torch {torch.__version__}, float64, CPU; load average {load_average()} at the start")
     update_table(args)
     if not args.no_peers:
         peers(args)
     arm_job(args)
     dog(args)
+    print(f"\n(load average at the end: {load_average()})")
+
+
+def load_average() -> str:
+    """The machine's load average over 1, 5 and 15 minutes, as printed beside a time."""
+    return " / ".join(f"{x:.2f}" for x in os.getloadavg()) + " (1 / 5 / 15 min)"
 
 
 if __name__ == "__main__":
