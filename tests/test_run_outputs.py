@@ -77,6 +77,24 @@ def test_progress_off_a_terminal_is_one_line_per_tenth(tmp_path):
     assert lines[-1].endswith(" s of learning")
 
 
+def test_help_reads_every_task_without_loading_robot_plot_or_simulator_libraries():
+    code = (
+        "import contextlib, io, sys; from torchpi2.cli import main\n"
+        "out = io.StringIO()\n"
+        "with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):\n"
+        "    main(['--help'])\n"
+        "print('--urdf' in out.getvalue() and '--env' in out.getvalue())\n"
+        "print(sorted(m for m in ('matplotlib', 'mujoco', 'yourdfpy', 'trimesh', "
+        "'pytorch_kinematics', 'gymnasium', 'ray', 'scipy.stats') if m in sys.modules))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300
+    )
+    assert out.returncode == 0, out.stderr
+    # the arm's and gym's options are in the help, their libraries load only for a run
+    assert out.stdout.split() == ["True", "[]"]
+
+
 def test_a_run_imports_only_what_it_needs(tmp_path):
     code = (
         "import sys; from torchpi2.jobs import TrainConfig; from torchpi2.training import train; "
@@ -89,3 +107,16 @@ def test_a_run_imports_only_what_it_needs(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"  # the via-point task needs no plot, robot or sweep library
+
+
+def test_every_name_torchpi2_robots_exports_resolves_on_first_use():
+    code = (
+        "import sys, torchpi2.robots as r; loaded = 'pytorch_kinematics' in sys.modules; "
+        "print(loaded, all(getattr(r, n).__name__ == n for n in r.__all__), "
+        "sorted(r.__all__) == sorted(r._HOMES))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["False", "True", "True"]

@@ -23,12 +23,15 @@ import os
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pytorch_kinematics as pk
 import torch
 from torch import Tensor
 
 from torchpi2.robots.urdf import _fail, _names, load_urdf, root_link
+
+if TYPE_CHECKING:
+    import pytorch_kinematics as pk
 
 __all__ = ["KinematicChain", "planar_positions", "quat_rotate", "quat_to_rpy"]
 
@@ -122,6 +125,8 @@ class KinematicChain:
         mimic = [j.name for j in self.urdf.robot.joints if j.mimic is not None]
         if mimic:
             raise _fail(self.path, f"mimic joints are not supported: {_names(mimic)}")
+
+        import pytorch_kinematics as pk  # here: its import costs most of a second
 
         try:
             with _quiet_parser():

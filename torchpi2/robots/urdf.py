@@ -20,9 +20,12 @@ import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import yourdfpy
+
+if TYPE_CHECKING:
+    import yourdfpy
 
 __all__ = [
     "SUPPORTED_JOINT_TYPES",
@@ -238,6 +241,8 @@ def load_urdf(path: str | os.PathLike[str], *, build_scene_graph: bool = False) 
     if not p.is_file():
         raise _fail(p, "not a regular file")
     _check_xml(p, p.read_bytes())
+    import yourdfpy  # here, not at the top: trimesh's half second only where a URDF is read
+
     try:
         with warnings.catch_warnings():  # trimesh on a NaN origin: named by _check_numbers
             warnings.simplefilter("ignore", RuntimeWarning)

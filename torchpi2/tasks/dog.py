@@ -56,7 +56,6 @@ import torch
 from torch import Tensor
 
 from torchpi2.dmp import Trajectory
-from torchpi2.robots import physics
 from torchpi2.robots import quadruped as qd
 from torchpi2.robots.kinematics import KinematicChain, quat_rotate
 from torchpi2.tasks import dog_views
@@ -159,6 +158,8 @@ class Dog(Task):
         if not (a1 >= 0 and a2 >= 0):
             raise ValueError(f"a1 and a2 must be >= 0, got {a1}, {a2}")
         self.goal, self.gap, self.a1, self.a2 = float(goal), float(gap), float(a1), float(a2)
+        from torchpi2.robots import physics  # here: MuJoCo loads only for a dog that is built
+
         self.sim = physics.QuadrupedSim(physics.build_model(gap=gap), nthread=nthread)
         try:
             self.sim.substeps(dt)  # dt must be a multiple of the physics step
