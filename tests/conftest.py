@@ -20,6 +20,16 @@ def run_train(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
     )
 
 
+def python_prints(code: str) -> str:
+    """The standard output of ``python -c CODE`` in a fresh interpreter (imports start from
+    nothing), run in the repository; fails the test if it exits with an error."""
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300
+    )
+    assert out.returncode == 0, out.stderr
+    return out.stdout
+
+
 @pytest.fixture
 def train_cli():
     """:func:`run_train`, as a fixture."""

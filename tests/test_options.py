@@ -5,11 +5,10 @@ from __future__ import annotations
 
 import importlib.util
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from conftest import python_prints
 
 from torchpi2.cli import config_from_args, parser
 from torchpi2.config import declarations
@@ -128,8 +127,5 @@ def test_a_run_of_one_task_imports_no_other_task():
         "config_from_args(['--task', 'reach', '--seed', '1']); "
         "print(sorted(m for m in sys.modules if m.startswith('torchpi2.tasks.')))"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120
-    )
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "['torchpi2.tasks.base', 'torchpi2.tasks.point']"
+    out = python_prints(code)
+    assert out.strip() == "['torchpi2.tasks.base', 'torchpi2.tasks.point']"

@@ -2,11 +2,10 @@
 
 import io
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from conftest import python_prints
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 from tensorboard.backend.event_processing.event_file_loader import EventFileLoader
 from tensorboard.plugins.hparams.plugin_data_pb2 import HParamsPluginData
@@ -87,12 +86,9 @@ def test_help_reads_every_task_without_loading_robot_plot_or_simulator_libraries
         "print(sorted(m for m in ('matplotlib', 'mujoco', 'yourdfpy', 'trimesh', "
         "'pytorch_kinematics', 'gymnasium', 'ray', 'scipy.stats') if m in sys.modules))"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300
-    )
-    assert out.returncode == 0, out.stderr
+    out = python_prints(code)
     # the arm's and gym's options are in the help, their libraries load only for a run
-    assert out.stdout.split() == ["True", "[]"]
+    assert out.split() == ["True", "[]"]
 
 
 def test_a_run_imports_only_what_it_needs(tmp_path):
@@ -102,11 +98,8 @@ def test_a_run_imports_only_what_it_needs(tmp_path):
         "print(sorted(m for m in ('matplotlib', 'mujoco', 'yourdfpy', 'ray', 'sympy', "
         "'pytorch_kinematics', 'scipy.stats') if m in sys.modules))"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300
-    )
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "[]"  # the via-point task needs no plot, robot or sweep library
+    out = python_prints(code)
+    assert out.strip() == "[]"  # the via-point task needs no plot, robot or sweep library
 
 
 def test_every_name_torchpi2_robots_exports_resolves_on_first_use():
@@ -115,8 +108,5 @@ def test_every_name_torchpi2_robots_exports_resolves_on_first_use():
         "print(loaded, all(getattr(r, n).__name__ == n for n in r.__all__), "
         "sorted(r.__all__) == sorted(r._HOMES))"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300
-    )
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["False", "True", "True"]
+    out = python_prints(code)
+    assert out.split() == ["False", "True", "True"]
