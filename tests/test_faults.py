@@ -143,7 +143,7 @@ def test_two_runs_in_the_same_second_get_two_directories(tmp_path):
         (["--seed", "99999999999999999999999"], "--seed: must be an integer in [0, 2^63)", 2),
         (["--seed", "-1"], "--seed: must be an integer in [0, 2^63)", 2),
         (["--rollouts", "1"], "--rollouts: must be at least 2, got 1", 2),
-        (["--noise-std", "abc"], "--noise-std: must be a number, got 'abc'", 2),
+        (["--noise-std", "abc"], "--noise-std: must be a positive number, got 'abc'", 2),
         (["--save-every", "0"], "--save-every: must be a positive integer, got 0", 2),
         (["--runs", "1000000", "--task", "arm", "--dof", "50"], "one update needs about", 1),
         (["--save", "FILE/ck.pt"], "is a file, not a folder", 1),

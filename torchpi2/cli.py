@@ -33,10 +33,12 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def _parse(kind: Callable[[str], Any], check: Any) -> Callable[[str], Any]:
-    """An argparse type: text → value of ``kind`` (a type, or an option's ``parse``), then the
-    option's check, as one-line errors."""
-    noun = {int: "an integer", float: "a number"}.get(kind)
+def argument_type(kind: Callable[[str], Any], check: Any) -> Callable[[str], Any]:
+    """An argparse type: text → value of ``kind`` (a type, or an option's ``parse``), then
+    ``check`` (a :class:`~torchpi2.options.Check` or ``None``), as one-line errors; text that is
+    not a number is refused with the check's requirement (``must be a positive integer, got
+    'abc'``)."""
+    noun = getattr(check, "requirement", None) or {int: "an integer", float: "a number"}.get(kind)
 
     def parse(text: str) -> Any:
         try:
@@ -56,7 +58,7 @@ def _parse(kind: Callable[[str], Any], check: Any) -> Callable[[str], Any]:
 
 def _converter(option: Option) -> Callable[[str], Any]:
     """The argparse type of ``option``: its ``parse`` or type, then its check."""
-    return _parse(option.parse or value_type(option.type), option.check)
+    return argument_type(option.parse or value_type(option.type), option.check)
 
 
 def _any_of(converters: list[Callable[[str], Any]]) -> Callable[[str], Any]:
