@@ -100,6 +100,22 @@ def test_the_python_api_checks_options_as_the_command_line_does(
     assert str(err.value) == message
 
 
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"task": "nope"}, "unknown task 'nope'; choose from arm, dog, gym, reach, viapoint"),
+        ({"learner": "pi3"}, "unknown learner 'pi3'; choose from pi2, reinforce, gpomdp, enac, "),
+        ({"runs": 2.0}, "--runs: must be a positive integer, got 2.0"),
+        ({"updates": 0}, "--updates: must be a positive integer, got 0"),
+        ({"dtype": "float16"}, "--dtype: unknown value 'float16'; choose from float64, float32"),
+    ],
+)
+def test_the_python_api_checks_the_job_fields_by_their_declarations(fields, message):
+    with pytest.raises(TrainingError) as err:
+        fill_defaults(TrainConfig(**fields))
+    assert str(err.value).startswith(message)
+
+
 def test_a_constructor_keyword_that_is_no_flag_still_passes():
     config = fill_defaults(TrainConfig(task_options={"n_basis": 5}))
     assert config.task_options["n_basis"] == 5

@@ -22,7 +22,7 @@ from typing import Any
 import psutil
 import torch
 
-from torchpi2.config import DTYPES, OWNERS, TrainConfig, check_options, config_fields, flag
+from torchpi2.config import DTYPES, OWNERS, TrainConfig, check_options, flag, job_options
 from torchpi2.defaults import TunedRowWarning, substitution, tuned
 from torchpi2.learners import LEARNERS, Callback, History, Learner
 from torchpi2.learners.core import MetricsSink
@@ -43,19 +43,17 @@ them (a sampling learner's exploration, a gradient learner's step size)."""
 def fill_defaults(config: TrainConfig) -> TrainConfig:
     """A copy of ``config`` with the tuned table's and the task's defaults filled in, every value
     checked. Raises :class:`TrainingError` naming the flag of a bad value."""
-    for f in config_fields():
-        value = getattr(config, f.name)
+    for option, _ in job_options():
+        value = getattr(config, option.name)
         if value is None:
             continue
-        choices, check = f.metadata["choices"], f.metadata["check"]
-        if choices is not None and value not in choices:
-            what = {"task": "task", "learner": "learner"}.get(f.name, flag(f.name) + " value")
-            raise TrainingError(f"unknown {what} {value!r}; choose from {', '.join(choices)}")
-        if check is not None:
-            try:
-                check(value)
-            except ValueError as err:
-                raise TrainingError(f"{flag(f.name)}: {err}") from None
+        if option.name in OWNERS and value not in OWNERS[option.name]:
+            choices = ", ".join(OWNERS[option.name])
+            raise TrainingError(f"unknown {option.name} {value!r}; choose from {choices}")
+        try:
+            option.validate(value)
+        except ValueError as err:
+            raise TrainingError(f"{option.flag}: {err}") from None
     check_given_options(config)
     task_cls, learner_cls = TASKS[config.task], LEARNERS[config.learner]
     reason = learner_cls.unsuitable(task_cls)

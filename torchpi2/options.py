@@ -107,11 +107,13 @@ class Option:
 
     def validate(self, value: Any) -> None:
         """Raise ``ValueError`` (one line, without the flag) unless ``value`` is of the option's
-        type, among its choices and passes its check (a list counts as a tuple)."""
+        type, among its choices and passes its check (a list counts as a tuple); a value of
+        another type is refused with the check's requirement where there is one."""
         if isinstance(value, list):
             value = tuple(value)
         if not of_type(value, self.type):
-            raise ValueError(f"must be {type_name(self.type)}, got {value!r}"[:200])
+            wanted = type_name(self.type) if self.check is None else self.check.requirement
+            raise ValueError(f"must be {wanted}, got {value!r}"[:200])
         if self.choices is not None and value not in self.choices:
             raise ValueError(f"unknown value {value!r}; choose from {', '.join(self.choices)}")
         if self.check is not None:

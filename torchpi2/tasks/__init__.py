@@ -35,6 +35,9 @@ class TaskRegistry(Mapping[str, type[Task]]):
         module, attr = _WHERE[name]
         return getattr(importlib.import_module(module), attr)
 
+    def __contains__(self, name: object) -> bool:
+        return name in _WHERE  # without importing the task's module
+
     def __iter__(self) -> Iterator[str]:
         return iter(_WHERE)
 
