@@ -86,13 +86,13 @@ class PI2(SamplingLearner):
             return c, path_integral_weights(S, H)
         # The sampler's active draws: ε_t = h_seg(t) m_t, so c_t = h_seg(t) (g_t·m_t) / |g_t|²;
         # computed as [R, K, d, T] (returned as a view [R, K, T, d]).
-        fixed = self._active
-        c = held * fixed["projection"]  # [R, K, d, T]
-        if self._control is not None:
+        c = held * self._active["projection"]  # [R, K, d, T]
+        control = self._control
+        if control is not None:
             # The projected costs without ½ r|θ|², the same for every roll-out: it cancels in
             # the weights' normalisation (S - min_k S) / (max_k S - min_k S).
-            r_theta_g = per_run(self.theta, fixed["basis_t"]) * fixed["weight"]  # [R, d, T]
-            inner = torch.addcmul(r_theta_g[:, None], c, fixed["half_r_g_square"])
+            r_theta_g = per_run(self.theta, self._active["basis_t"]) * control["weight"][:, None]
+            inner = torch.addcmul(r_theta_g[:, None], c, control["half_r_g_square"])  # [R,K,d,T]
             costs = costs + torch.linalg.vecdot(c, inner, dim=-2)  # [R, K, T]
         return c.mT, path_integral_weights(cost_to_go(costs), H)
 
@@ -105,8 +105,8 @@ class PI2(SamplingLearner):
         held = self._active_draws(noise) if isinstance(noise, HeldParams) else None
         if held is None:
             return super().immediate_costs(noise, costs)
-        fixed = self._active
-        r_theta_m = self.theta.index_select(-1, fixed["active"]) * fixed["weight"]  # [R, d, T]
+        fixed, weight = self._active, self._control["weight"][:, None]
+        r_theta_m = self.theta.index_select(-1, fixed["active"]) * weight  # [R, d, T]
         inner = torch.addcmul(r_theta_m[:, None], held, fixed["half_r_m_square"])  # [R, K, d, T]
         theta_term = self._theta_term()[:, None, None]
         return (costs + theta_term) + torch.linalg.vecdot(held, inner, dim=-2)
@@ -126,25 +126,21 @@ class PI2(SamplingLearner):
     def _active(self) -> dict[str, Tensor]:
         """Constants of the active draws' products (computed once): ``projection`` ``[T]``
         (g_t·m_t) / |g_t|², ``basis_t`` ``[p, T]`` g, ``active`` ``[T]`` the basis function of
-        the one-hot m_t (θᵀm_t = θ_active), ``weight`` ``[d, 1]`` r_d, ``half_r_m_square`` and
-        ``half_r_g_square`` ``[d, T]`` ½ r_d |m_t|² and ½ r_d |g_t|². The sampler's m_t is
-        one-hot wherever its draws hold one value per DOF (active mode, or p = 1)."""
+        the one-hot m_t (θᵀm_t = θ_active) and ``half_r_m_square`` ``[d, T]`` ½ r_d |m_t|². The
+        sampler's m_t is one-hot wherever its draws hold one value per DOF (active mode, or
+        p = 1)."""
         basis, mask = self.dmp.basis, self.sampler.mask
-        fixed = {
+        return {
             "projection": (basis * mask).sum(-1) / self._basis_square,
             "basis_t": basis.T.contiguous(),
             "active": mask.argmax(-1),
+            "half_r_m_square": 0.5 * self.control_weight[:, None] * mask.square().sum(-1),
         }
-        weight = self.control_weight[:, None]  # [d, 1]
-        fixed["weight"] = weight
-        fixed["half_r_m_square"] = 0.5 * weight * mask.square().sum(-1)
-        fixed["half_r_g_square"] = 0.5 * weight * self._basis_square
-        return fixed
 
     def _theta_term(self) -> Tensor:
         """``[R]`` ½ Σ_d r_d |θ_d|²."""
         assert self._control is not None
-        return (self.theta.square().sum(-1) * self._control[2]).sum(-1)
+        return (self.theta.square().sum(-1) * self._control["half_weight"]).sum(-1)
 
     def mean_update(self, c: Tensor, P: Tensor) -> tuple[Tensor, dict[str, float]]:
         """δθ ``[R, d, p]`` (time-averaged Σ_k P_k M_t ε_t,k) and the weight entropy."""
@@ -166,13 +162,18 @@ class PI2(SamplingLearner):
         return self.dmp.basis.square().sum(-1)
 
     @cached_property
-    def _control(self) -> tuple[Tensor, Tensor, Tensor] | None:
-        """``None`` without a control cost, else ``[d]`` r_d, ``[T, d]`` ½ r_d |g_t|² and
-        ``[d]`` ½ r_d (computed once, for :meth:`projected_costs`)."""
+    def _control(self) -> dict[str, Tensor] | None:
+        """``None`` without a control cost, else its constants (computed once, for both forms of
+        the projected costs): ``weight`` ``[d]`` r_d, ``half_weight`` ``[d]`` ½ r_d and
+        ``half_r_g_square`` ``[d, T]`` ½ r_d |g_t|²."""
         weight = self.control_weight
         if not bool(weight.any()):
             return None
-        return weight, 0.5 * self._basis_square[:, None] * weight, 0.5 * weight
+        return {
+            "weight": weight,
+            "half_weight": 0.5 * weight,
+            "half_r_g_square": 0.5 * weight[:, None] * self._basis_square,
+        }
 
     def projected_costs(self, coefficients: Tensor, costs: Tensor) -> Tensor:
         """``[R, K, T]`` r_t = q_t + ½ Σ_d r_d |θ_d + M_t ε_t,d|², the cost-to-go terms of Table 2.
@@ -183,10 +184,11 @@ class PI2(SamplingLearner):
 
         ½ r |θ + c g|² = ½ r |θ|² + c (r θᵀg + ½ r |g|² c) needs only ``[R, K, T, d]`` tensors.
         """
-        if self._control is None:
+        control = self._control
+        if control is None:
             return costs
-        weight, half_g_square, _ = self._control
-        r_theta_g = per_run(self.theta, self.dmp.basis.mT).mT * weight  # [R, T, d] r_d θ_dᵀg_t
+        r_theta_g = per_run(self.theta, self.dmp.basis.mT).mT * control["weight"]  # [R, T, d]
+        half_g_square = control["half_r_g_square"].mT  # [T, d]
         inner = torch.addcmul(r_theta_g[:, None], coefficients, half_g_square)  # [R, K, T, d]
         quadratic = torch.linalg.vecdot(coefficients, inner)  # [R, K, T]
         return (costs + self._theta_term()[:, None, None]) + quadratic
