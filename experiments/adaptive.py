@@ -29,6 +29,7 @@ from torchpi2 import stats
 from torchpi2.cli import add_job_flags
 from torchpi2.learners import ADAPTIVE, GRADIENT, LEARNERS
 from torchpi2.report import interval_cell, markdown_table, rollouts_cell
+from torchpi2.study.arguments import add_out
 from torchpi2.study.dog import learn as learn_dog
 from torchpi2.study.dog import outcome
 from torchpi2.study.spec import TaskSpec
@@ -175,9 +176,11 @@ def dog_table(runs: int, seed: int) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     keys = [t.key for t in TASKS]
-    parser.add_argument("--tasks", nargs="+", choices=keys, default=keys)
+    parser.add_argument(
+        "--tasks", nargs="+", choices=keys, default=keys, help="tasks to compare (default: all)"
+    )
     add_job_flags(parser, {"runs": 30, "seed": 0}, {"runs": "runs of the dog (the others: read)"})
-    parser.add_argument("--out", default="experiments/results")
+    add_out(parser, "experiments/results")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

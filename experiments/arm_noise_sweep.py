@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import argparse
 
+from torchpi2.cli import add_job_flags
 from torchpi2.jobs import TrainConfig, build
+from torchpi2.study.arguments import positive_float, positive_int
 
 
 def sweep(
@@ -52,12 +54,17 @@ def sweep(
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--dofs", type=int, nargs="+", default=[2, 10, 50])
-    p.add_argument("--noises", type=float, nargs="+", default=[5, 10, 20, 40, 80])
-    p.add_argument("--runs", type=int, default=3)
-    p.add_argument("--rollouts", type=int, default=15)
-    p.add_argument("--updates", type=int, default=900)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--dofs", type=positive_int, nargs="+", default=[2, 10, 50], help="arm DOFs d to sweep"
+    )
+    p.add_argument(
+        "--noises",
+        type=positive_float,
+        nargs="+",
+        default=[5, 10, 20, 40, 80],
+        help="PI²'s exploration std σ values to compare",
+    )
+    add_job_flags(p, {"runs": 3, "rollouts": 15, "updates": 900, "seed": 0})
     args = p.parse_args()
     sweep(args.dofs, args.noises, args.runs, args.rollouts, args.updates, args.seed)
 

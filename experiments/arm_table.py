@@ -49,7 +49,7 @@ from torchpi2.learners import ADAPTIVE, GRADIENT
 from torchpi2.logging import TensorBoardLogger
 from torchpi2.plots import arm_paths, stroboscopic_arm
 from torchpi2.report import significant
-from torchpi2.study.arguments import TUNED_AT_NOISE
+from torchpi2.study.arguments import TUNED_AT_NOISE, add_out, positive_int
 from torchpi2.study.spec import TaskSpec
 from torchpi2.tasks import THETA_SCALE
 from torchpi2.tasks.base import EVALUATION_ROLLOUTS
@@ -312,8 +312,16 @@ def write(out: Path, numbers: dict, meta: dict) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--dofs", type=int, nargs="+", default=list(DOFS))
-    parser.add_argument("--learners", nargs="+", choices=LEARNERS, default=list(LEARNERS))
+    parser.add_argument(
+        "--dofs", type=positive_int, nargs="+", default=list(DOFS), help="arm DOFs d of the table"
+    )
+    parser.add_argument(
+        "--learners",
+        nargs="+",
+        choices=LEARNERS,
+        default=list(LEARNERS),
+        help="learners of the table (default: all)",
+    )
     add_job_flags(
         parser,
         {"runs": 30, "seed": 0, "dynamics_noise": 0.0},
@@ -325,7 +333,7 @@ def main() -> None:
         default=protocol.budget_for("arm").total_rollouts,
         help="roll-outs per run (default: the protocol's, 1000 updates × 15)",
     )
-    parser.add_argument("--out", default="experiments/results")
+    add_out(parser, "experiments/results")
     parser.add_argument(
         "--table-dir",
         metavar="DIR",

@@ -41,7 +41,7 @@ from torchpi2.cli import add_job_flags
 from torchpi2.jobs import build
 from torchpi2.learners import ADAPTIVE, GRADIENT
 from torchpi2.logging import TensorBoardLogger
-from torchpi2.study.arguments import TUNED_AT_NOISE
+from torchpi2.study.arguments import TUNED_AT_NOISE, add_out
 from torchpi2.tasks.base import EVALUATION_ROLLOUTS
 
 
@@ -158,13 +158,15 @@ def table(results: dict[str, dict], budget: int, runs: int) -> tuple[list[str], 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--figure", choices=[*FIGURES, "all"], default="all")
+    parser.add_argument(
+        "--figure", choices=[*FIGURES, "all"], default="all", help="the comparison to run"
+    )
     add_job_flags(
         parser,
         {"runs": 30, "seed": 0, "dynamics_noise": 0.0},
         {"dynamics_noise": TUNED_AT_NOISE},
     )
-    parser.add_argument("--out", default="experiments/results")
+    add_out(parser, "experiments/results")
     sweep_flags.add_arguments(parser)
     args = parser.parse_args()
     engine = sweep_flags.engine_from_args(args, "compare")

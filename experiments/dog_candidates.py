@@ -31,6 +31,7 @@ import torch
 from torchpi2.dmp import Trajectory
 from torchpi2.robots import physics
 from torchpi2.robots import quadruped as qd
+from torchpi2.study.arguments import add_out, positive_int
 from torchpi2.study.dog import learn, outcome
 from torchpi2.tasks import dog as dg
 from torchpi2.tasks import dog_seed
@@ -317,10 +318,12 @@ def push_probe(args: argparse.Namespace) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="experiments/results/dog")
+    add_out(parser, "experiments/results/dog")
     parser.add_argument("--only", help="run only the candidates whose group/label contains this")
     parser.add_argument("--keyframes", action="store_true", help="CMA-ES on the seed keyframes")
-    parser.add_argument("--generations", type=int, default=40, help="of --keyframes")
+    parser.add_argument(
+        "--generations", type=positive_int, default=40, help="CMA-ES generations of --keyframes"
+    )
     parser.add_argument("--push", action="store_true", help="stronger pushes on model variants")
     args = parser.parse_args()
     Path(args.out).mkdir(parents=True, exist_ok=True)

@@ -45,6 +45,7 @@ from torchpi2.cli import add_job_flags
 from torchpi2.logging import TensorBoardLogger
 from torchpi2.plots import learning_curves
 from torchpi2.report import interval_cell, mean_std
+from torchpi2.study.arguments import add_out
 from torchpi2.study.dog import learn, outcome
 from torchpi2.tasks.dog import Dog
 
@@ -315,7 +316,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_job_flags(parser, {"runs": 30, "seed": 0})
     parser.add_argument("--noise-std", type=float, help="exploration std; default: the task's")
-    parser.add_argument("--out", default="experiments/results/dog")
+    add_out(parser, "experiments/results/dog")
     parser.add_argument("--tb", default="experiments/results/tb/dog", help="TensorBoard dir")
     parser.add_argument("--sweep", metavar="S1,S2,...", help="noise values to compare instead")
     args = parser.parse_args()

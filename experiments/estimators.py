@@ -44,6 +44,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import torch
 
+from torchpi2.cli import add_job_flags
 from torchpi2.learners import ENAC, GPOMDP, Backprop, Reinforce
 from torchpi2.learners.core import control_cost
 from torchpi2.learners.noise import NoiseSampler
@@ -159,10 +160,12 @@ def table(results: dict) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     keys = [spec.key for spec in TASKS]
-    parser.add_argument("--tasks", nargs="+", choices=sorted(keys), default=keys)
+    parser.add_argument(
+        "--tasks", nargs="+", choices=sorted(keys), default=keys, help="tasks (default: all)"
+    )
     parser.add_argument("--noise", type=float, default=2.0, help="exploration std σ (θ units)")
     parser.add_argument("--repeats", type=int, default=200, help="estimates per K")
-    parser.add_argument("--seed", type=int, default=0)
+    add_job_flags(parser, {"seed": 0})
     args = parser.parse_args()
     start = time.perf_counter()
     results = {

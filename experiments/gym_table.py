@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from torchpi2 import LEARNERS, TrainConfig, build
+from torchpi2.cli import add_job_flags
 from torchpi2.learners import GRADIENT
 from torchpi2.protocol import Budget, budget_for
 from torchpi2.report import markdown_table, mean_rollouts_to
@@ -286,8 +287,10 @@ def noise(runs: int) -> list[str]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--only", choices=("reacher", "pusher", "noise"))
-    p.add_argument("--runs", type=int, default=10)
+    p.add_argument(
+        "--only", choices=("reacher", "pusher", "noise"), help="one table (default: all three)"
+    )
+    add_job_flags(p, {"runs": 10})
     p.add_argument(
         "--learners",
         nargs="*",

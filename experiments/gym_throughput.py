@@ -19,6 +19,7 @@ from pathlib import Path
 import torch
 
 from torchpi2.report import markdown_table
+from torchpi2.study.arguments import positive_int
 from torchpi2.tasks import TASKS
 
 RESULTS = Path(__file__).parent / "results"
@@ -31,9 +32,13 @@ def load() -> str:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--env", default="Reacher-v5")
-    p.add_argument("--repeats", type=int, default=5)
-    p.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    p.add_argument("--env", default="Reacher-v5", help="the Gymnasium id (default: %(default)s)")
+    p.add_argument(
+        "--repeats", type=positive_int, default=5, help="timings per worker count (median)"
+    )
+    p.add_argument(
+        "--workers", type=positive_int, nargs="+", default=[1, 2], help="worker counts to time"
+    )
     args = p.parse_args()
     rows, base = [], None
     for workers in args.workers:

@@ -165,11 +165,18 @@ def table(results: dict[TaskSpec, dict]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     keys = [spec.key for spec in TASKS]
-    parser.add_argument("--tasks", nargs="+", choices=keys, default=keys)
+    parser.add_argument(
+        "--tasks", nargs="+", choices=keys, default=keys, help="tasks (default: all)"
+    )
     parser.add_argument("--updates", type=int, default=2000, help="Adam updates")
     parser.add_argument("--polish", type=int, default=5000, help="most L-BFGS iterations")
     add_job_flags(parser, {"runs": 10, "seed": 0})
-    parser.add_argument("--out", type=Path, default=RESULTS / "optimum.md")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=RESULTS / "optimum.md",
+        help="the Markdown file of the table (default: %(default)s)",
+    )
     args = parser.parse_args()
     results = {}
     for spec in map(TaskSpec.parse, args.tasks):

@@ -21,6 +21,7 @@ import torch
 
 from torchpi2.cli import add_job_flags
 from torchpi2.jobs import TrainConfig, build
+from torchpi2.study.arguments import add_out
 
 ROOT = Path(__file__).resolve().parents[1]
 OPTIONS = {
@@ -33,10 +34,9 @@ OPTIONS = {
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--updates", type=int, default=1000)
-    add_job_flags(parser, {"runs": 10, "seed": 0})
+    add_job_flags(parser, {"updates": 1000, "runs": 10, "seed": 0})
     parser.add_argument("--noise-std", type=float, help="exploration std (default: the task's)")
-    parser.add_argument("--out", type=Path, default=ROOT / "experiments" / "results")
+    add_out(parser, ROOT / "experiments" / "results")
     args = parser.parse_args()
 
     job = build(

@@ -41,6 +41,7 @@ from torchpi2.cli import add_job_flags
 from torchpi2.jobs import TrainConfig, build
 from torchpi2.learners import Callback, CovarianceLearner, History, Learner
 from torchpi2.report import markdown_table
+from torchpi2.study.arguments import add_out
 
 STARTS = (10.0, 100.0, 1000.0)
 """σ₀ of the three starts, λ_init = σ₀²."""
@@ -280,10 +281,12 @@ def paper(runs: int, seed: int, out: Path, command: str) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS))
+    parser.add_argument(
+        "--parts", nargs="+", choices=PARTS, default=list(PARTS), help="parts to run (default: all)"
+    )
     parser.add_argument("--paper-runs", type=int, default=10, help="runs of the paper's set-up")
     add_job_flags(parser, {"runs": 3, "seed": 0}, {"runs": "runs of goal and ablation"})
-    parser.add_argument("--out", default="experiments/results")
+    add_out(parser, "experiments/results")
     args = parser.parse_args()
     if args.runs < 2 or args.paper_runs < 2:
         parser.error("--runs and --paper-runs: at least 2 (for the intervals)")

@@ -43,7 +43,7 @@ from torchpi2.defaults import SETTINGS
 from torchpi2.learners import EXPLORING, LEARNERS
 from torchpi2.options import accepted_options
 from torchpi2.protocol import Budget
-from torchpi2.study.arguments import positive_int
+from torchpi2.study.arguments import add_out, positive_int
 from torchpi2.study.tune_report import NARROWED, Report, write_across, write_report
 from torchpi2.study.tuning import Tuning, choose_across, confirm, label, search_dofs
 from torchpi2.tasks import TASKS
@@ -52,9 +52,17 @@ from torchpi2.tasks import TASKS
 def build_parser() -> argparse.ArgumentParser:
     """The command line."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", choices=sorted(TASKS), default="viapoint")
+    parser.add_argument(
+        "--task", choices=sorted(TASKS), default="viapoint", help="the task to tune on"
+    )
     exploring = sorted(EXPLORING)
-    parser.add_argument("--learners", nargs="+", choices=exploring, default=exploring)
+    parser.add_argument(
+        "--learners",
+        nargs="+",
+        choices=exploring,
+        default=exploring,
+        help="learners to tune (default: every one that explores)",
+    )
     parser.add_argument(
         "--dof",
         type=int,
@@ -91,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
             "--dynamics-noise S then runs"
         },
     )
-    parser.add_argument("--out", default="experiments/results")
+    add_out(parser, "experiments/results")
     parser.add_argument(
         "--settings",
         default=str(SETTINGS),

@@ -90,11 +90,11 @@ def learning_time(dof: int, runs: int, rollouts: int, updates: int, total: int) 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--dofs", type=int, nargs="+", default=[2, 10, 50])
+    p.add_argument("--dofs", type=int, nargs="+", default=[2, 10, 50], help="arm DOFs d to time")
     p.add_argument("--runs", type=int, default=10, help="R, runs batched in one learner")
     p.add_argument("--rollouts", type=int, default=15, help="K, roll-outs per update")
     p.add_argument("--repeats", type=int, default=20, help="repeats per timing (median)")
-    p.add_argument("--learn-dof", type=int, default=10)
+    p.add_argument("--learn-dof", type=int, default=10, help="the arm DOFs d of the timed learning")
     p.add_argument(
         "--learn-updates", type=int, default=1000, help="updates to time (extrapolated to 1000)"
     )

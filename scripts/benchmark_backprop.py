@@ -23,6 +23,7 @@ import time
 
 import torch
 
+from torchpi2.cli import add_job_flags
 from torchpi2.jobs import TrainConfig, build
 from torchpi2.study.timing import median_ms
 
@@ -76,10 +77,9 @@ def one_update(dof: int, runs: int, repeats: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--updates", type=int, default=1000)
-    parser.add_argument("--runs", type=int, default=10)
-    parser.add_argument("--repeats", type=int, default=20)
-    parser.add_argument("--threads", type=int, default=1)
+    add_job_flags(parser, {"updates": 1000, "runs": 10})
+    parser.add_argument("--repeats", type=int, default=20, help="repeats per timing (median)")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (1)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     print(f"torch {torch.__version__}, {args.threads} thread(s), float64")

@@ -33,9 +33,17 @@ from torchpi2.study.cmaes_check import (
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--dims", type=int, nargs="+", default=[10, 50])
-    parser.add_argument("--functions", nargs="+", choices=list(FUNCTIONS), default=list(FUNCTIONS))
-    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument(
+        "--dims", type=int, nargs="+", default=[10, 50], help="dimensions n of the test functions"
+    )
+    parser.add_argument(
+        "--functions",
+        nargs="+",
+        choices=list(FUNCTIONS),
+        default=list(FUNCTIONS),
+        help="test functions (default: all)",
+    )
+    parser.add_argument("--seeds", type=int, default=10, help="runs per function and n")
     parser.add_argument("--max-evals", type=int, default=100_000, help="per run (inf beyond)")
     parser.add_argument(
         "--active",

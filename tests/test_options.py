@@ -3,6 +3,7 @@ of a config's task and learner options all come from the declarations."""
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import re
 from pathlib import Path
@@ -145,3 +146,16 @@ def test_a_run_of_one_task_imports_no_other_task():
     )
     out = python_prints(code)
     assert out.strip() == "['torchpi2.tasks.base', 'torchpi2.tasks.point']"
+
+
+def test_every_flag_of_the_experiments_and_scripts_says_what_it_does():
+    missing = []
+    for path in sorted([*ROOT.glob("experiments/*.py"), *ROOT.glob("scripts/*.py")]):
+        for node in ast.walk(ast.parse(path.read_text())):
+            flag_call = (
+                isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "add_argument"
+            )
+            if flag_call and "help" not in {k.arg for k in node.keywords}:
+                names = [a.value for a in node.args if isinstance(a, ast.Constant)]
+                missing.append(f"{path.relative_to(ROOT)}:{node.lineno} {names}")
+    assert not missing, missing
