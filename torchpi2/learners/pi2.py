@@ -91,7 +91,7 @@ class PI2(SamplingLearner):
         if control is not None:
             # The projected costs without ½ r|θ|², the same for every roll-out: it cancels in
             # the weights' normalisation (S - min_k S) / (max_k S - min_k S).
-            r_theta_g = per_run(self.theta, self._active["basis_t"]) * control["weight"][:, None]
+            r_theta_g = per_run(self.theta, self._active["basis_t"]) * control["weight"]
             inner = torch.addcmul(r_theta_g[:, None], c, control["half_r_g_square"])  # [R,K,d,T]
             costs = costs + torch.linalg.vecdot(c, inner, dim=-2)  # [R, K, T]
         return c.mT, path_integral_weights(cost_to_go(costs), H)
@@ -105,7 +105,7 @@ class PI2(SamplingLearner):
         held = self._active_draws(noise) if isinstance(noise, HeldParams) else None
         if held is None:
             return super().immediate_costs(noise, costs)
-        fixed, weight = self._active, self._control["weight"][:, None]
+        fixed, weight = self._active, self._control["weight"]
         r_theta_m = self.theta.index_select(-1, fixed["active"]) * weight  # [R, d, T]
         inner = torch.addcmul(r_theta_m[:, None], held, fixed["half_r_m_square"])  # [R, K, d, T]
         theta_term = self._theta_term()[:, None, None]
@@ -164,13 +164,13 @@ class PI2(SamplingLearner):
     @cached_property
     def _control(self) -> dict[str, Tensor] | None:
         """``None`` without a control cost, else its constants (computed once, for both forms of
-        the projected costs): ``weight`` ``[d]`` r_d, ``half_weight`` ``[d]`` ½ r_d and
-        ``half_r_g_square`` ``[d, T]`` ½ r_d |g_t|²."""
+        the projected costs): ``weight`` ``[d, 1]`` r_d (a column, for the ``[..., d, T]``
+        products), ``half_weight`` ``[d]`` ½ r_d and ``half_r_g_square`` ``[d, T]`` ½ r_d |g_t|²."""
         weight = self.control_weight
         if not bool(weight.any()):
             return None
         return {
-            "weight": weight,
+            "weight": weight[:, None],
             "half_weight": 0.5 * weight,
             "half_r_g_square": 0.5 * weight[:, None] * self._basis_square,
         }
@@ -187,7 +187,7 @@ class PI2(SamplingLearner):
         control = self._control
         if control is None:
             return costs
-        r_theta_g = per_run(self.theta, self.dmp.basis.mT).mT * control["weight"]  # [R, T, d]
+        r_theta_g = per_run(self.theta, self.dmp.basis.mT).mT * control["weight"].mT  # [R, T, d]
         half_g_square = control["half_r_g_square"].mT  # [T, d]
         inner = torch.addcmul(r_theta_g[:, None], coefficients, half_g_square)  # [R, K, T, d]
         quadratic = torch.linalg.vecdot(coefficients, inner)  # [R, K, T]
