@@ -31,8 +31,9 @@ Markdown tables for the documentation, each in ``FILE_{threads,wall,pi2,ik}`` be
 all of them, as they then are, in FILE:
 
 5. Threads: seconds per update of the default jobs and of larger ones with 1 and 2 intra-op
-   threads (interleaved, median), the threads :mod:`torchpi2.threads` chooses for each here, and
-   the chosen threads' time over the best of 1 and 2 (the goal: at most 1.1).
+   threads (interleaved, median), the threads :mod:`torchpi2.threads` chooses for each here in a
+   user's run (without ``OMP_NUM_THREADS``, whatever this process has), and the chosen threads'
+   time over the best of 1 and 2 (the goal: at most 1.1).
 6. ``python train.py`` (the default job, with its figures): the whole command's wall time over
    ``import torch`` plus its learning time (the goal: at most 2), each a fresh process without
    ``OMP_NUM_THREADS`` (as a user runs it), median of ``--wall-repeat`` interleaved runs.
@@ -310,6 +311,13 @@ def threads_table(repeat: int) -> list[str]:
         "| chosen / best |",
         "|---|---|---|---|---|---|---|",
     ]
+    # The choice a user's run makes: at most torch's default without OMP_NUM_THREADS, which a
+    # caller of this script may have set for itself.
+    probe = "import torch; print(torch.get_num_threads())"
+    found = subprocess.run(
+        [sys.executable, "-c", probe], env=user_env(), capture_output=True, text=True, check=True
+    )
+    user_default = int(found.stdout)
     for task, dof, runs in THREAD_CASES:
         job = build(
             TrainConfig(
@@ -327,7 +335,7 @@ def threads_table(repeat: int) -> list[str]:
             learner.update(job.task, job.generator)
 
         one, two = paired_median_s([lambda: update(1), lambda: update(2)], repeat)
-        chosen = job_threads(values)
+        chosen = job_threads(values, user_default)
         best = min(one, two)
         ratio = (one if chosen == 1 else two) / best
         name = f"{task}" + (f" d={dof}" if dof else "") + f" R={runs}"
@@ -340,9 +348,14 @@ def threads_table(repeat: int) -> list[str]:
     return lines
 
 
+def user_env() -> dict[str, str]:
+    """This process's environment without ``OMP_NUM_THREADS``: a user's default threads."""
+    return {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
+
+
 def wall_table(repeat: int) -> list[str]:
     """Section 6 as Markdown lines."""
-    env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}  # a user's default
+    env = user_env()
     imports, walls, learning = [], [], []
     with tempfile.TemporaryDirectory() as logdir:
         for _ in range(repeat):
@@ -496,7 +509,8 @@ def write_results(args: argparse.Namespace) -> None:
         (
             "threads",
             "Milliseconds per update with 1 and 2 threads (PI², the tuned settings; median of "
-            f"{args.repeat}, interleaved); chosen: the threads torchpi2 picks here and now",
+            f"{args.repeat}, interleaved); chosen: the threads a run of torchpi2 picks here and "
+            "now (without OMP_NUM_THREADS)",
             threads_table,
             (args.repeat,),
         ),

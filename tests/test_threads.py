@@ -3,7 +3,7 @@
 import torch
 
 from torchpi2.jobs import TrainConfig
-from torchpi2.threads import CROSSOVER, choose_threads, update_values
+from torchpi2.threads import CROSSOVER, DEFAULT_THREADS, choose_threads, job_threads, update_values
 from torchpi2.training import train
 
 
@@ -19,6 +19,12 @@ def test_large_updates_get_the_idle_cores_within_torchs_default():
     assert choose_threads(big, available=2, cores=2, load=5.0) == 1  # never below one
     assert choose_threads(big, available=8, cores=16, load=1.0) == 8  # OMP_NUM_THREADS caps it
     assert choose_threads(big, available=16, cores=16, load=4.6) == 12
+
+
+def test_the_machines_choice_stays_within_the_threads_it_may_use():
+    assert job_threads(CROSSOVER - 1, available=8) == 1
+    assert job_threads(100 * CROSSOVER, available=1) == 1  # e.g. a user's OMP_NUM_THREADS=1
+    assert 1 <= job_threads(100 * CROSSOVER) <= DEFAULT_THREADS
 
 
 def test_every_default_job_is_below_the_crossover():

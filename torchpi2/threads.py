@@ -19,11 +19,11 @@ import torch
 
 CROSSOVER = 50_000
 """Values of one ``[R, K, T, d]`` tensor of an update (R runs, K roll-outs, T steps, d DOFs) from
-which a second thread can pay, set from the thread table of ``scripts/benchmark.py`` on a 2-core
-machine: with one core idle, a second thread gained on the jobs of 75 000 and 375 000 values
-(0.77-0.91× the time of one) and was within 2 % of one on every job up to 37 500 values (every
-default job has at most 1 500); with both cores busy it lost on every job, hence the load in
-:func:`choose_threads`."""
+which a second thread can pay, set from the thread table of ``scripts/benchmark.py``
+(``experiments/results/benchmark_threads.md``) on an idle 2-core machine: a second thread was
+slower on every job up to 37 500 values (every default job has at most 1 500) and within 1 % of
+one or faster from 75 000 on. On a busy machine a second thread waits for a core, hence the load
+in :func:`choose_threads`."""
 
 
 def update_values(runs: int, rollouts: int, steps: int, dof: int) -> int:
@@ -50,13 +50,15 @@ def choose_threads(values: int, available: int, cores: int, load: float) -> int:
     return max(1, min(available, int(idle + 0.5)))
 
 
-def job_threads(values: int) -> int:
-    """:func:`choose_threads` with this machine's cores, load and torch's default threads."""
+def job_threads(values: int, available: int | None = None) -> int:
+    """:func:`choose_threads` with this machine's cores and load, and at most ``available``
+    threads (default: torch's default, :data:`DEFAULT_THREADS`)."""
     try:
         load = os.getloadavg()[0]
     except OSError:  # pragma: no cover - not on Linux or macOS
         load = 0.0
-    return choose_threads(values, DEFAULT_THREADS, os.cpu_count() or 1, load)
+    most = DEFAULT_THREADS if available is None else available
+    return choose_threads(values, most, os.cpu_count() or 1, load)
 
 
 DEFAULT_THREADS = torch.get_num_threads()
