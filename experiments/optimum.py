@@ -19,22 +19,20 @@ with y linear in θ, so its minimum is 0. The arm's J goes through forward kinem
 cosines of the joint angles): the optimum is local, the best of the minima the 10 runs reach
 from nearby starts.
 
-Writes ``experiments/results/optimum.md``.
+Writes ``optimum.md`` into ``--out`` (``experiments/results``).
 """
 
 from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 import torch
 
 from torchpi2.cli import add_job_flags
 from torchpi2.jobs import TrainConfig, build
+from torchpi2.study.arguments import add_out
 from torchpi2.study.spec import TaskSpec
-
-RESULTS = Path(__file__).resolve().parent / "results"
 
 README_FINAL = {
     # Final noiseless cost (mean over 10 runs, 1000 updates, seed 0) of each learner, as the
@@ -171,12 +169,7 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=2000, help="Adam updates")
     parser.add_argument("--polish", type=int, default=5000, help="most L-BFGS iterations")
     add_job_flags(parser, {"runs": 10, "seed": 0})
-    parser.add_argument(
-        "--out",
-        type=Path,
-        default=RESULTS / "optimum.md",
-        help="the Markdown file of the table (default: %(default)s)",
-    )
+    add_out(parser, "experiments/results")
     args = parser.parse_args()
     results = {}
     for spec in map(TaskSpec.parse, args.tasks):
@@ -191,13 +184,14 @@ def main() -> None:
         )
     text = table(results)
     print(text)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.mkdir(parents=True, exist_ok=True)
     command = "python experiments/optimum.py " + " ".join(
         f"--{k} {' '.join(v) if isinstance(v, list) else v}"
         for k, v in vars(args).items()
         if k != "out"
     )
-    args.out.write_text(f"# Optimum of every reproduction task\n\n`{command}`\n\n{text}\n")
+    page = f"# Optimum of every reproduction task\n\n`{command}`\n\n{text}\n"
+    (args.out / "optimum.md").write_text(page)
 
 
 if __name__ == "__main__":
