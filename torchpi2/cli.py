@@ -92,8 +92,7 @@ def _add(
         text = text if default is False else "do not " + text
         group.add_argument(name, dest=dest, action=action, help=text)
         return
-    if default is not None and "default:" not in text:
-        text += f" (default: {default})"
+    text = _with_default(text, default)
     group.add_argument(
         option.flag,
         dest=dest,
@@ -122,9 +121,13 @@ def add_job_flags(
         _add(parser, option, default, name)
 
 
-def _shown(value: Any) -> str:
-    """A default as ``--help`` writes it: ``0.5,0.5`` for a tuple."""
-    return ",".join(f"{v:g}" for v in value) if isinstance(value, tuple) else str(value)
+def _with_default(text: str, default: Any) -> str:
+    """A flag's help with its default, as ``--help`` writes it (``0.5,0.5`` for a tuple), unless
+    the help already names its default or there is none."""
+    if default is None or "default" in text:
+        return text
+    shown = ",".join(f"{v:g}" for v in default) if isinstance(default, tuple) else str(default)
+    return f"{text} (default: {shown})"
 
 
 def _merged(kind: str, name: str, owners: list[tuple[str, Option]]) -> Option:
@@ -132,9 +135,7 @@ def _merged(kind: str, name: str, owners: list[tuple[str, Option]]) -> Option:
     one's help (with its constructor's default) after its name, the same help once."""
     texts: dict[str, list[str]] = {}
     for owner, option in owners:
-        text, default = option.help, constructor_default(OWNERS[kind][owner], name)
-        if default is not None and "default" not in text:
-            text += f" (default: {_shown(default)})"
+        text = _with_default(option.help, constructor_default(OWNERS[kind][owner], name))
         texts.setdefault(text, []).append(owner)
     metavars = dict.fromkeys(o.metavar for _, o in owners if o.metavar is not None)
     choices = [c for _, o in owners for c in o.choices or ()]
