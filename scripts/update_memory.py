@@ -7,6 +7,7 @@ what ``torchpi2.jobs.WORKING_COPIES`` must cover (each case in a fresh process, 
 
 from __future__ import annotations
 
+import argparse
 import resource
 import subprocess
 import sys
@@ -42,11 +43,20 @@ def measure(task: str, dof: int, runs: int) -> None:
 
 
 def main() -> None:
-    if len(sys.argv) == 4:
-        measure(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]))
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument(
+        "--case",
+        nargs=3,
+        metavar=("TASK", "DOF", "RUNS"),
+        help="measure one case in this process (how the script runs each of its cases)",
+    )
+    args = p.parse_args()
+    if args.case:
+        task, dof, runs = args.case
+        measure(task, int(dof), int(runs))
         return
     for case in CASES:
-        subprocess.run([sys.executable, __file__, *map(str, case)], check=True)
+        subprocess.run([sys.executable, __file__, "--case", *map(str, case)], check=True)
 
 
 if __name__ == "__main__":
